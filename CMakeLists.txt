@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(handretarget VERSION 0.1.0 LANGUAGES CXX)
+
+# Release unless told otherwise: the trainer and the server are useless slow.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HANDRETARGET_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(HANDRETARGET_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(HANDRETARGET_BUILD_APPS "Build handretarget-train and handretarget-predict" ON)
+option(HANDRETARGET_NATIVE "Tune for the building CPU (-march=native); binaries then run only on CPUs like it" OFF)
+option(HANDRETARGET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HANDRETARGET_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+find_path(FCCP_INCLUDE_DIR NAMES libfccp/csv.h REQUIRED
+          DOC "fast-cpp-csv-parser (Debian libfccp-dev)")
+
+# Flags shared by every target of ours (not by dependencies).
+add_library(handretarget_warnings INTERFACE)
+target_compile_options(handretarget_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local)
+add_library(handretarget_tuning INTERFACE)
+if(HANDRETARGET_NATIVE)
+  target_compile_options(handretarget_tuning INTERFACE -march=native)
+endif()
+if(HANDRETARGET_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
+endif()
+
+add_subdirectory(lib)
+if(HANDRETARGET_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(HANDRETARGET_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HANDRETARGET_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

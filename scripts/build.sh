@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Configures and builds handretarget (Release) into ./build, or into $1 with extra CMake flags.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD_DIR="${1:-build}"
+shift || true
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+cmake --build "$BUILD_DIR" -j"$(nproc)"
