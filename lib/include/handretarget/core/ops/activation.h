@@ -1,0 +1,12 @@
+// Smooth activations used by the Transformer.
+#pragma once
+
+#include "handretarget/core/tensor.h"
+
+namespace handretarget {
+
+// a:[n,m] -> [n,m]   x * Phi(x) = 0.5 x (1 + erf(x / sqrt 2)), the exact form (torch.nn.GELU()
+// with approximate='none').
+Tensor gelu(const Tensor& a);
+
+}  // namespace handretarget

@@ -1,0 +1,13 @@
+// Inverted dropout (PyTorch semantics): in training, zero each entry with probability p and
+// scale survivors by 1/(1-p); in eval, the identity.
+#pragma once
+
+#include "handretarget/core/random.h"
+#include "handretarget/core/tensor.h"
+
+namespace handretarget {
+
+// x:[n,m] -> [n,m]; p in [0,1). The mask comes from rng, so a seeded rng gives the same mask.
+Tensor dropout(const Tensor& x, float p, bool training, Rng& rng);
+
+}  // namespace handretarget

@@ -1,0 +1,16 @@
+# sources of the core layer: tensor + autograd, random, ops
+target_sources(handretarget PRIVATE
+  ${CMAKE_CURRENT_LIST_DIR}/tensor.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/random.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/json_reader.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/elementwise.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/matmul.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/reduce.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/norm.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/dropout.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/geometry.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/activation.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/softmax.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/shape_ops.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ops/attention.cpp
+)
