@@ -1,0 +1,33 @@
+// BatchNorm1d over feature columns (PyTorch semantics; see core/ops/norm.h).
+#pragma once
+
+#include "handretarget/nn/module.h"
+
+namespace handretarget {
+
+struct BatchNormOptions {
+  Index features = 0;
+  float momentum = 0.1f;
+  float eps = 1e-5f;
+};
+
+class BatchNorm1d : public Module {
+ public:
+  explicit BatchNorm1d(const BatchNormOptions& options);
+  // x:[n,features] -> [n,features]; in training mode updates the running statistics.
+  Tensor forward(const Tensor& x);
+  const Matrix& running_mean() const { return running_mean_; }  // [1,features]
+  const Matrix& running_var() const { return running_var_; }    // [1,features]
+  const Tensor& weight() const { return weight_; }
+  const Tensor& bias() const { return bias_; }
+  const BatchNormOptions& options() const { return options_; }
+
+ private:
+  BatchNormOptions options_;
+  Tensor weight_;
+  Tensor bias_;
+  Matrix running_mean_;
+  Matrix running_var_;
+};
+
+}  // namespace handretarget

@@ -1,0 +1,27 @@
+// Dropout layer; owns a seeded generator so masks are reproducible for a given seed.
+#pragma once
+
+#include "handretarget/core/random.h"
+#include "handretarget/nn/module.h"
+
+namespace handretarget {
+
+struct DropoutOptions {
+  float p = 0.5f;
+  std::uint64_t seed = 0;
+};
+
+class Dropout : public Module {
+ public:
+  explicit Dropout(const DropoutOptions& options) : options_(options), rng_(options.seed) {}
+  // x:[n,m] -> [n,m]; identity in eval mode.
+  Tensor forward(const Tensor& x);
+  float p() const { return options_.p; }
+  Rng& rng() { return rng_; }
+
+ private:
+  DropoutOptions options_;
+  Rng rng_;
+};
+
+}  // namespace handretarget

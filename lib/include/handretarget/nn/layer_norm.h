@@ -1,0 +1,30 @@
+// LayerNorm over the last dimension (feature columns), as torch.nn.LayerNorm(features).
+// Parameters "weight" [1,features] (ones) and "bias" [1,features] (zeros); torch stores them as
+// [features], same values.
+#pragma once
+
+#include "handretarget/nn/module.h"
+
+namespace handretarget {
+
+struct LayerNormOptions {
+  Index features = 0;
+  float eps = 1e-5f;
+};
+
+class LayerNorm : public Module {
+ public:
+  explicit LayerNorm(const LayerNormOptions& options);
+  // x:[n,features] -> [n,features]
+  Tensor forward(const Tensor& x) const;
+  const Tensor& weight() const { return weight_; }
+  const Tensor& bias() const { return bias_; }
+  const LayerNormOptions& options() const { return options_; }
+
+ private:
+  LayerNormOptions options_;
+  Tensor weight_;
+  Tensor bias_;
+};
+
+}  // namespace handretarget

@@ -1,0 +1,56 @@
+// Post-norm Transformer encoder layer, as torch.nn.TransformerEncoderLayer(d_model, heads, ff,
+// dropout, activation="gelu", batch_first=True) with norm_first=False:
+//   x = norm1(x + dropout1(self_attn(x)))
+//   x = norm2(x + dropout2(linear2(dropout(gelu(linear1(x))))))
+// Sequences are [B*T, D] with row b*T + t. Parameter names equal torch's state_dict keys
+// (linear1, linear2, norm1, norm2, self_attn.out_proj) except self_attn's in_proj, which is
+// split into wq/wk/wv/bq/bk/bv (see nn/attention.h). The attention weights get the same dropout
+// probability, as in torch.
+#pragma once
+
+#include <cstdint>
+
+#include "handretarget/core/random.h"
+#include "handretarget/nn/attention.h"
+#include "handretarget/nn/dropout.h"
+#include "handretarget/nn/layer_norm.h"
+#include "handretarget/nn/linear.h"
+#include "handretarget/nn/module.h"
+
+namespace handretarget {
+
+struct TransformerEncoderLayerOptions {
+  Index d_model = 128;
+  Index heads = 4;
+  Index ff = 512;
+  float dropout = 0.1f;
+  std::uint64_t seed = 0;  // seeds the four dropout streams
+};
+
+class TransformerEncoderLayer : public Module {
+ public:
+  // Draws self_attn, then linear1, then linear2 from rng.
+  TransformerEncoderLayer(const TransformerEncoderLayerOptions& options, Rng& rng);
+  // x:[B*T,D] -> [B*T,D]
+  Tensor forward(const Tensor& x, Index batch, Index seq);
+
+  const MultiheadAttention& self_attn() const { return self_attn_; }
+  const Linear& linear1() const { return linear1_; }
+  const Linear& linear2() const { return linear2_; }
+  const LayerNorm& norm1() const { return norm1_; }
+  const LayerNorm& norm2() const { return norm2_; }
+  const TransformerEncoderLayerOptions& options() const { return options_; }
+
+ private:
+  TransformerEncoderLayerOptions options_;
+  MultiheadAttention self_attn_;
+  Linear linear1_;
+  Linear linear2_;
+  LayerNorm norm1_;
+  LayerNorm norm2_;
+  Dropout dropout_;
+  Dropout dropout1_;
+  Dropout dropout2_;
+};
+
+}  // namespace handretarget

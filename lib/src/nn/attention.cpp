@@ -1,0 +1,57 @@
+#include "handretarget/nn/attention.h"
+
+#include <cmath>
+#include <string>
+
+#include "handretarget/core/errors.h"
+#include "handretarget/core/ops/attention.h"
+#include "handretarget/core/ops/matmul.h"
+#include "handretarget/nn/init.h"
+
+namespace handretarget {
+
+namespace {
+const MultiheadAttentionOptions& checked(const MultiheadAttentionOptions& o) {
+  if (o.d_model <= 0 || o.heads <= 0 || o.d_model % o.heads != 0) {
+    throw ConfigError("MultiheadAttention: heads (" + std::to_string(o.heads) +
+                      ") must be positive and divide d_model (" + std::to_string(o.d_model) + ")");
+  }
+  if (!(o.dropout >= 0.0f && o.dropout < 1.0f)) {
+    throw ConfigError("MultiheadAttention: dropout must be in [0, 1), got " +
+                      std::to_string(o.dropout));
+  }
+  return o;
+}
+}  // namespace
+
+MultiheadAttention::MultiheadAttention(const MultiheadAttentionOptions& options, Rng& rng)
+    : options_(checked(options)),
+      rng_(options.seed),
+      out_proj_(LinearOptions{options.d_model, options.d_model, true}, rng) {
+  const Index d = options.d_model;
+  // torch draws xavier_uniform over the stacked [3D, D] in_proj: fan_in = D, fan_out = 3D.
+  const float bound = std::sqrt(6.0f / static_cast<float>(d + 3 * d));
+  wq_ = register_parameter("wq", Tensor(uniform_matrix(d, d, bound, rng)));
+  wk_ = register_parameter("wk", Tensor(uniform_matrix(d, d, bound, rng)));
+  wv_ = register_parameter("wv", Tensor(uniform_matrix(d, d, bound, rng)));
+  bq_ = register_parameter("bq", Tensor::zeros(1, d));
+  bk_ = register_parameter("bk", Tensor::zeros(1, d));
+  bv_ = register_parameter("bv", Tensor::zeros(1, d));
+  out_proj_.bias().mutable_value().setZero();
+  register_module("out_proj", out_proj_);
+}
+
+Tensor MultiheadAttention::forward(const Tensor& x, Index batch, Index seq) {
+  if (x.cols() != options_.d_model) {
+    throw_shape_error("MultiheadAttention", "x", x.shape(), "wq", wq_.shape(),
+                      "x.cols must equal d_model");
+  }
+  const Tensor q = linear(x, wq_, bq_);
+  const Tensor k = linear(x, wk_, bk_);
+  const Tensor v = linear(x, wv_, bv_);
+  const Tensor o = attention(q, k, v, batch, seq, options_.heads,
+                             {.dropout = options_.dropout, .training = is_training(), .rng = &rng_});
+  return out_proj_.forward(o);
+}
+
+}  // namespace handretarget
