@@ -1,0 +1,53 @@
+// The published fully connected network:
+//   Linear(in,512) LeakyReLU BatchNorm(512) | Linear(512,256) LeakyReLU Dropout(0.3) |
+//   Linear(256,128) LeakyReLU Dropout(0.3) | Linear(128,64) LeakyReLU BatchNorm(64) | Linear(64,out)
+// Hidden sizes and the layer after each activation ("batchnorm", "dropout" or "none") are options.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "handretarget/models/model.h"
+#include "handretarget/nn/batch_norm.h"
+#include "handretarget/nn/dropout.h"
+#include "handretarget/nn/linear.h"
+
+namespace handretarget {
+
+struct FcnnOptions {
+  std::vector<Index> hidden = {512, 256, 128, 64};
+  std::vector<std::string> between = {"batchnorm", "dropout", "dropout", "batchnorm"};
+  float dropout = 0.3f;
+  float leaky_slope = 0.01f;
+
+  static FcnnOptions from_json(const nlohmann::json& j, const std::string& path);
+  nlohmann::json to_json() const;
+};
+
+class Fcnn : public Model {
+ public:
+  Fcnn(const FcnnOptions& options, const ModelIo& io, std::uint64_t seed);
+  std::string kind() const override { return "fcnn"; }
+  nlohmann::json architecture() const override;
+  const ModelIo& io() const override { return io_; }
+  Tensor forward(const Tensor& x) override;
+
+  // Read access for the allocation-free inference path.
+  struct Block {
+    std::unique_ptr<Linear> linear;
+    std::unique_ptr<BatchNorm1d> norm;  // set when between == "batchnorm"
+    std::unique_ptr<Dropout> drop;      // set when between == "dropout"
+  };
+  const std::vector<Block>& blocks() const { return blocks_; }
+  const Linear& output_layer() const { return *out_; }
+  const FcnnOptions& options() const { return options_; }
+
+ private:
+  FcnnOptions options_;
+  ModelIo io_;
+  std::vector<Block> blocks_;
+  std::unique_ptr<Linear> out_;
+};
+
+}  // namespace handretarget

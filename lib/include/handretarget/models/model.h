@@ -1,0 +1,43 @@
+// The regression model interface every architecture implements, and the factory that builds
+// one from its JSON options (a config's "model" object, or the model file's "architecture").
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "handretarget/nn/module.h"
+
+namespace handretarget {
+
+// What the data dictates about a model: sizes the config does not choose.
+struct ModelIo {
+  Index frame_inputs = 4;          // glove inputs per frame
+  int context = 1;                 // frames per sample (oldest first, flattened)
+  Index outputs = 0;               // encoded targets, or k synergy components
+  std::vector<int> finger_sizes;   // encoded targets per finger (heads); sums to the encoded count
+};
+
+class Model : public Module {
+ public:
+  virtual std::string kind() const = 0;
+  // Everything needed to rebuild this architecture with make_model (options and ModelIo).
+  virtual nlohmann::json architecture() const = 0;
+  virtual const ModelIo& io() const = 0;
+  Index input_size() const { return io().frame_inputs * io().context; }
+  Index output_size() const { return io().outputs; }
+  // x:[n, input_size()] -> [n, output_size()]
+  virtual Tensor forward(const Tensor& x) = 0;
+};
+
+// options: {"type": "fcnn" | "transformer", ...architecture options}; unknown keys are
+// ConfigErrors naming them. Parameters are drawn from a generator seeded with seed.
+std::unique_ptr<Model> make_model(const nlohmann::json& options, const ModelIo& io,
+                                  std::uint64_t seed);
+// Rebuilds from Model::architecture() (weights are then loaded by the model file).
+std::unique_ptr<Model> model_from_architecture(const nlohmann::json& architecture);
+
+}  // namespace handretarget

@@ -1,0 +1,92 @@
+// The published Transformer regressor, generalised to a context of T glove frames:
+//   per frame: embed = Linear(4,E) GELU Linear(E,D) LayerNorm(D)
+//   + sinusoidal positions (sin on even, cos on odd dims, base 10000, oldest frame = 0), dropout
+//   layers x post-norm TransformerEncoderLayer(D, heads, ff, dropout, GELU)
+//   the newest frame's output -> one head per finger Linear(D,H) GELU Linear(H, finger_sizes[f]),
+//   concatenated in finger order -> optional synergy Linear(sum finger_sizes, k)
+// Input [B, 4*T]: frame t in columns 4t..4t+3, oldest first; inside, sequences are [B*T, D] with
+// row b*T + t. Output [B, io.outputs]. With T = 1 and the defaults this is the published model.
+//
+// Parameter names (ours -> torch HandTransformer state_dict):
+//   embed.{0,2,3}.{weight,bias}                        -> same keys
+//   encoder.layers.{i}.self_attn.{wq,wk,wv}            -> ...self_attn.in_proj_weight rows
+//                                                         [0,D), [D,2D), [2D,3D)
+//   encoder.layers.{i}.self_attn.{bq,bk,bv}            -> ...self_attn.in_proj_bias, same chunks
+//   encoder.layers.{i}.{self_attn.out_proj,linear1,linear2,norm1,norm2}.{weight,bias} -> same keys
+//   heads.{f}.mlp.{0,2}.{weight,bias}                  -> same keys
+//   synergy.{weight,bias}                              -> (no torch counterpart)
+// Biases and LayerNorm weights are [1,n] here and [n] in torch.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "handretarget/models/model.h"
+#include "handretarget/nn/dropout.h"
+#include "handretarget/nn/layer_norm.h"
+#include "handretarget/nn/linear.h"
+#include "handretarget/nn/transformer_layer.h"
+
+namespace handretarget {
+
+struct TransformerOptions {
+  Index d_model = 128;
+  Index heads = 4;
+  int layers = 3;
+  Index ff = 512;
+  float dropout = 0.1f;
+  Index embed_hidden = 64;
+  Index head_hidden = 64;
+  Index synergy_outputs = 0;  // 0: no synergy layer
+
+  // Strict: unknown keys and bad values are ConfigErrors naming the key under path.
+  static TransformerOptions from_json(const nlohmann::json& j, const std::string& path);
+  nlohmann::json to_json() const;  // includes "type": "transformer"
+};
+
+// [T, D] table: row t, column 2i = sin(t / 10000^(2i/D)), column 2i+1 = cos of the same angle.
+Matrix sinusoidal_positions(Index seq, Index d_model);
+
+class HandTransformer : public Model {
+ public:
+  // ConfigError when io and options disagree (outputs vs finger_sizes / synergy_outputs, heads
+  // not dividing d_model, odd d_model, ...).
+  HandTransformer(const TransformerOptions& options, const ModelIo& io, std::uint64_t seed);
+  std::string kind() const override { return "transformer"; }
+  nlohmann::json architecture() const override;
+  const ModelIo& io() const override { return io_; }
+  // x:[B, frame_inputs*context] -> [B, outputs]
+  Tensor forward(const Tensor& x) override;
+
+  // Read access for a specialised inference path.
+  struct Embed : Module {
+    Embed(const TransformerOptions& o, Index in, Rng& rng);
+    Linear fc1;  // "0"
+    Linear fc2;  // "2"
+    LayerNorm norm;  // "3"
+  };
+  struct Head : Module {
+    Head(Index d_model, Index hidden, Index out, Rng& rng);
+    Linear fc1;  // "mlp.0"
+    Linear fc2;  // "mlp.2"
+  };
+  const Embed& embed() const { return *embed_; }
+  const std::vector<std::unique_ptr<TransformerEncoderLayer>>& layers() const { return layers_; }
+  const std::vector<std::unique_ptr<Head>>& heads() const { return heads_; }
+  const Linear* synergy() const { return synergy_.get(); }  // null without a synergy layer
+  const Matrix& positions() const { return positions_; }    // [context, d_model]
+  const TransformerOptions& options() const { return options_; }
+
+ private:
+  TransformerOptions options_;
+  ModelIo io_;
+  std::unique_ptr<Embed> embed_;
+  Matrix positions_;
+  std::unique_ptr<Dropout> pos_dropout_;
+  std::vector<std::unique_ptr<TransformerEncoderLayer>> layers_;
+  std::vector<std::unique_ptr<Head>> heads_;
+  std::unique_ptr<Linear> synergy_;
+};
+
+}  // namespace handretarget

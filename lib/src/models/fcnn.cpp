@@ -1,0 +1,89 @@
+#include "handretarget/models/fcnn.h"
+
+#include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
+#include "handretarget/core/ops/elementwise.h"
+#include "handretarget/models/io_json.h"
+
+namespace handretarget {
+
+FcnnOptions FcnnOptions::from_json(const nlohmann::json& j, const std::string& path) {
+  JsonReader r(j, path);
+  FcnnOptions o;
+  r.get<std::string>("type", "fcnn");
+  o.hidden = r.get<std::vector<Index>>("hidden", o.hidden);
+  o.between = r.get<std::vector<std::string>>("between", o.between);
+  o.dropout = r.get<float>("dropout", o.dropout);
+  o.leaky_slope = r.get<float>("leaky_slope", o.leaky_slope);
+  r.finish();
+  if (o.hidden.empty()) r.fail("hidden", "needs at least one layer size");
+  for (Index h : o.hidden) {
+    if (h <= 0) r.fail("hidden", "layer sizes must be positive");
+  }
+  if (o.between.size() != o.hidden.size()) {
+    r.fail("between", "needs one entry per hidden layer (" + std::to_string(o.hidden.size()) +
+                          "), got " + std::to_string(o.between.size()));
+  }
+  for (const auto& b : o.between) {
+    if (b != "batchnorm" && b != "dropout" && b != "none") {
+      r.fail("between", "'" + b + "' is not one of batchnorm, dropout, none");
+    }
+  }
+  if (!(o.dropout >= 0.0f && o.dropout < 1.0f)) r.fail("dropout", "must be in [0, 1)");
+  return o;
+}
+
+nlohmann::json FcnnOptions::to_json() const {
+  return {{"type", "fcnn"},
+          {"hidden", hidden},
+          {"between", between},
+          {"dropout", dropout},
+          {"leaky_slope", leaky_slope}};
+}
+
+Fcnn::Fcnn(const FcnnOptions& options, const ModelIo& io, std::uint64_t seed)
+    : options_(options), io_(io) {
+  if (io.outputs <= 0) throw ConfigError("fcnn: the model needs at least one output");
+  Rng rng(seed);
+  Index in = input_size();
+  for (std::size_t i = 0; i < options.hidden.size(); ++i) {
+    Block b;
+    b.linear = std::make_unique<Linear>(LinearOptions{in, options.hidden[i], true}, rng);
+    register_module("fc" + std::to_string(i), *b.linear);
+    if (options.between[i] == "batchnorm") {
+      b.norm = std::make_unique<BatchNorm1d>(BatchNormOptions{options.hidden[i]});
+      register_module("bn" + std::to_string(i), *b.norm);
+    } else if (options.between[i] == "dropout") {
+      // Each dropout layer draws its masks from its own stream derived from the model seed.
+      b.drop = std::make_unique<Dropout>(DropoutOptions{options.dropout, seed * 1000003ULL + i + 1});
+      register_module("drop" + std::to_string(i), *b.drop);
+    }
+    in = options.hidden[i];
+    blocks_.push_back(std::move(b));
+  }
+  out_ = std::make_unique<Linear>(LinearOptions{in, io.outputs, true}, rng);
+  register_module("out", *out_);
+}
+
+nlohmann::json Fcnn::architecture() const {
+  nlohmann::json j = options_.to_json();
+  j["io"] = model_io_to_json(io_);
+  return j;
+}
+
+Tensor Fcnn::forward(const Tensor& x) {
+  if (x.cols() != input_size()) {
+    throw ShapeError("fcnn: input is " + x.shape().str() + "; expected [n," +
+                     std::to_string(input_size()) + "] (4 glove inputs x context " +
+                     std::to_string(io_.context) + ")");
+  }
+  Tensor h = x;
+  for (Block& b : blocks_) {
+    h = leaky_relu(b.linear->forward(h), options_.leaky_slope);
+    if (b.norm) h = b.norm->forward(h);
+    if (b.drop) h = b.drop->forward(h);
+  }
+  return out_->forward(h);
+}
+
+}  // namespace handretarget

@@ -1,0 +1,161 @@
+#include "handretarget/models/transformer.h"
+
+#include <cmath>
+#include <numeric>
+
+#include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
+#include "handretarget/core/ops/activation.h"
+#include "handretarget/core/ops/shape_ops.h"
+#include "handretarget/models/io_json.h"
+
+namespace handretarget {
+
+TransformerOptions TransformerOptions::from_json(const nlohmann::json& j, const std::string& path) {
+  JsonReader r(j, path);
+  TransformerOptions o;
+  r.get<std::string>("type", "transformer");
+  o.d_model = r.get<Index>("d_model", o.d_model);
+  o.heads = r.get<Index>("heads", o.heads);
+  o.layers = r.get<int>("layers", o.layers);
+  o.ff = r.get<Index>("ff", o.ff);
+  o.dropout = r.get<float>("dropout", o.dropout);
+  o.embed_hidden = r.get<Index>("embed_hidden", o.embed_hidden);
+  o.head_hidden = r.get<Index>("head_hidden", o.head_hidden);
+  o.synergy_outputs = r.get<Index>("synergy_outputs", o.synergy_outputs);
+  r.finish();
+  if (o.d_model <= 0 || o.d_model % 2 != 0) r.fail("d_model", "must be positive and even");
+  if (o.heads <= 0 || o.d_model % o.heads != 0) r.fail("heads", "must be positive and divide d_model");
+  if (o.layers < 0) r.fail("layers", "must not be negative");
+  if (o.ff <= 0) r.fail("ff", "must be positive");
+  if (!(o.dropout >= 0.0f && o.dropout < 1.0f)) r.fail("dropout", "must be in [0, 1)");
+  if (o.embed_hidden <= 0) r.fail("embed_hidden", "must be positive");
+  if (o.head_hidden <= 0) r.fail("head_hidden", "must be positive");
+  if (o.synergy_outputs < 0) r.fail("synergy_outputs", "must not be negative (0 = none)");
+  return o;
+}
+
+nlohmann::json TransformerOptions::to_json() const {
+  return {{"type", "transformer"},         {"d_model", d_model},
+          {"heads", heads},                {"layers", layers},
+          {"ff", ff},                      {"dropout", dropout},
+          {"embed_hidden", embed_hidden},  {"head_hidden", head_hidden},
+          {"synergy_outputs", synergy_outputs}};
+}
+
+Matrix sinusoidal_positions(Index seq, Index d_model) {
+  // Float arithmetic in torch's order (div = exp(2i * -ln(10000)/D), angle = t * div), so the
+  // table agrees with the reference's to the last bit or two.
+  Matrix pe = Matrix::Zero(seq, d_model);
+  const float k = -std::log(10000.0f) / static_cast<float>(d_model);
+  for (Index i = 0; 2 * i < d_model; ++i) {
+    const float div = std::exp(static_cast<float>(2 * i) * k);
+    for (Index t = 0; t < seq; ++t) {
+      const float a = static_cast<float>(t) * div;
+      pe(t, 2 * i) = std::sin(a);
+      if (2 * i + 1 < d_model) pe(t, 2 * i + 1) = std::cos(a);
+    }
+  }
+  return pe;
+}
+
+HandTransformer::Embed::Embed(const TransformerOptions& o, Index in, Rng& rng)
+    : fc1(LinearOptions{in, o.embed_hidden, true}, rng),
+      fc2(LinearOptions{o.embed_hidden, o.d_model, true}, rng),
+      norm(LayerNormOptions{o.d_model}) {
+  // Indices of torch's nn.Sequential(Linear, GELU, Linear, LayerNorm).
+  register_module("0", fc1);
+  register_module("2", fc2);
+  register_module("3", norm);
+}
+
+HandTransformer::Head::Head(Index d_model, Index hidden, Index out, Rng& rng)
+    : fc1(LinearOptions{d_model, hidden, true}, rng), fc2(LinearOptions{hidden, out, true}, rng) {
+  register_module("mlp.0", fc1);
+  register_module("mlp.2", fc2);
+}
+
+namespace {
+void check_io(const TransformerOptions& o, const ModelIo& io) {
+  if (io.frame_inputs <= 0 || io.context <= 0) {
+    throw ConfigError("transformer: io.frame_inputs and io.context must be positive");
+  }
+  if (io.finger_sizes.empty()) throw ConfigError("transformer: io.finger_sizes is empty (one head per finger)");
+  for (int s : io.finger_sizes) {
+    if (s <= 0) throw ConfigError("transformer: io.finger_sizes entries must be positive");
+  }
+  const Index total = std::accumulate(io.finger_sizes.begin(), io.finger_sizes.end(), Index{0});
+  if (o.synergy_outputs > 0 && io.outputs != o.synergy_outputs) {
+    throw ConfigError("transformer: synergy_outputs is " + std::to_string(o.synergy_outputs) +
+                      " but io.outputs is " + std::to_string(io.outputs) + "; they must be equal");
+  }
+  if (o.synergy_outputs == 0 && io.outputs != total) {
+    throw ConfigError("transformer: io.outputs is " + std::to_string(io.outputs) +
+                      " but finger_sizes sum to " + std::to_string(total) +
+                      "; without a synergy layer they must be equal");
+  }
+  if (o.d_model <= 0 || o.d_model % 2 != 0 || o.heads <= 0 || o.d_model % o.heads != 0) {
+    throw ConfigError("transformer: d_model must be positive and even, and heads must divide it");
+  }
+}
+}  // namespace
+
+HandTransformer::HandTransformer(const TransformerOptions& options, const ModelIo& io,
+                                 std::uint64_t seed)
+    : options_(options), io_(io) {
+  check_io(options, io);
+  Rng rng(seed);
+  // Dropout streams derive from the model seed, one per site (layer i uses seed*1009 + i + 1).
+  embed_ = std::make_unique<Embed>(options, io.frame_inputs, rng);
+  register_module("embed", *embed_);
+  positions_ = sinusoidal_positions(io.context, options.d_model);
+  pos_dropout_ = std::make_unique<Dropout>(DropoutOptions{options.dropout, seed * 1000003ULL + 7});
+  register_module("pe.drop", *pos_dropout_);
+  for (int i = 0; i < options.layers; ++i) {
+    const TransformerEncoderLayerOptions lo{options.d_model, options.heads, options.ff,
+                                            options.dropout, seed * 1009ULL + std::uint64_t(i) + 1};
+    layers_.push_back(std::make_unique<TransformerEncoderLayer>(lo, rng));
+    register_module("encoder.layers." + std::to_string(i), *layers_.back());
+  }
+  for (std::size_t f = 0; f < io.finger_sizes.size(); ++f) {
+    heads_.push_back(
+        std::make_unique<Head>(options.d_model, options.head_hidden, io.finger_sizes[f], rng));
+    register_module("heads." + std::to_string(f), *heads_.back());
+  }
+  if (options.synergy_outputs > 0) {
+    const Index total = std::accumulate(io.finger_sizes.begin(), io.finger_sizes.end(), Index{0});
+    synergy_ = std::make_unique<Linear>(LinearOptions{total, options.synergy_outputs, true}, rng);
+    register_module("synergy", *synergy_);
+  }
+}
+
+nlohmann::json HandTransformer::architecture() const {
+  nlohmann::json j = options_.to_json();
+  j["io"] = model_io_to_json(io_);
+  return j;
+}
+
+Tensor HandTransformer::forward(const Tensor& x) {
+  const Index seq = io_.context;
+  const Index d = options_.d_model;
+  if (x.cols() != input_size()) {
+    throw ShapeError("transformer: input is " + x.shape().str() + "; expected [n," +
+                     std::to_string(input_size()) + "] (" + std::to_string(io_.frame_inputs) +
+                     " glove inputs x context " + std::to_string(seq) + ")");
+  }
+  const Index batch = x.rows();
+  // [B, 4T] and [B*T, 4] are the same row-major buffer: row b*T + t is frame t of sample b.
+  Tensor h = seq == 1 ? x : reshape(x, batch * seq, io_.frame_inputs);
+  h = embed_->norm.forward(embed_->fc2.forward(gelu(embed_->fc1.forward(h))));
+  h = pos_dropout_->forward(add_row_table(h, positions_));
+  for (auto& layer : layers_) h = layer->forward(h, batch, seq);
+  // The newest frame is the last row of each sample: columns (T-1)*D.. of the [B, T*D] view.
+  if (seq > 1) h = slice_cols(reshape(h, batch, seq * d), (seq - 1) * d, d);
+  std::vector<Tensor> outs;
+  outs.reserve(heads_.size());
+  for (auto& head : heads_) outs.push_back(head->fc2.forward(gelu(head->fc1.forward(h))));
+  Tensor y = outs.size() == 1 ? outs[0] : concat_cols(outs);
+  return synergy_ ? synergy_->forward(y) : y;
+}
+
+}  // namespace handretarget
