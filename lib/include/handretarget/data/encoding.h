@@ -1,0 +1,46 @@
+// Target encodings: how joint angles (degrees) become the regression targets and back.
+//
+// An encoding maps a row of the layout's n_angles Euler angles to n_encoded() numbers and back.
+// Encoded columns are grouped by finger, contiguous and in layout order (finger_sizes() gives
+// each finger's count), so per-finger heads can slice them. Decoding always returns canonical
+// angles in degrees in (-180, 180]. New encodings (e.g. rotation-valued ones) implement this
+// interface and register in make_encoding(); the model file stores to_json().
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "handretarget/data/hand_layout.h"
+
+namespace handretarget {
+
+class TargetEncoding {
+ public:
+  virtual ~TargetEncoding() = default;
+  virtual std::string name() const = 0;
+  virtual const HandLayout& layout() const = 0;
+  virtual int n_encoded() const = 0;
+  // Learn data-dependent parameters (e.g. a reference quaternion) from training angles [N, n_angles].
+  virtual void fit(const Eigen::MatrixXd& angles_deg) { (void)angles_deg; }
+  // angles_deg:[N, n_angles] -> [N, n_encoded]
+  virtual Eigen::MatrixXd encode(const Eigen::MatrixXd& angles_deg) const = 0;
+  // encoded:[N, n_encoded] -> [N, n_angles], degrees in (-180, 180]
+  virtual Eigen::MatrixXd decode(const Eigen::MatrixXd& encoded) const = 0;
+  // One row, no allocation: the predictor's hot path. enc has n_encoded(), out n_angles() floats.
+  virtual void decode_row(const float* enc, float* angles_out) const = 0;
+  // Encoded columns per finger, in layout order; they sum to n_encoded().
+  virtual std::vector<int> finger_sizes() const = 0;
+  // A name per encoded column, e.g. "Joint1Tx.sin", for reports.
+  virtual std::vector<std::string> column_names() const = 0;
+  virtual nlohmann::json to_json() const = 0;
+};
+
+// Builds an encoding from its JSON spec {"name": "...", ...} (a config's "encoding" or the model
+// file's). ConfigError naming the key for an unknown name or a bad field.
+std::unique_ptr<TargetEncoding> make_encoding(const HandLayout& layout, const nlohmann::json& spec);
+
+}  // namespace handretarget

@@ -1,0 +1,54 @@
+#include "handretarget/data/encoding.h"
+
+#include <string>
+
+#include "handretarget/core/errors.h"
+#include "handretarget/data/euler_encoding.h"
+#include "handretarget/data/rotation_encoding.h"
+
+namespace handretarget {
+
+namespace {
+
+using Factory = std::unique_ptr<TargetEncoding> (*)(const HandLayout&, const nlohmann::json&);
+
+struct Entry {
+  const char* name;
+  Factory make;
+};
+
+// The encoding registry. To add an encoding, add one line here (and its #include above), e.g.
+//   {"rot6d", &make_rotation_encoding},
+//   {"quat", &make_rotation_encoding},
+// The factory gets the whole spec and must reject keys it does not know with a ConfigError.
+const Entry kEncodings[] = {
+    {"euler-sincos", &make_sincos_encoding},
+    {"euler-raw", &make_raw_encoding},
+    {"rot6d", &make_rotation_encoding},
+    {"quat", &make_rotation_encoding},
+};
+
+std::string known_names() {
+  std::string out;
+  for (const Entry& e : kEncodings) out += std::string(out.empty() ? "" : ", ") + "'" + e.name + "'";
+  return out;
+}
+
+}  // namespace
+
+std::unique_ptr<TargetEncoding> make_encoding(const HandLayout& layout, const nlohmann::json& spec) {
+  if (!spec.is_object()) {
+    throw ConfigError("encoding: expected an object like {\"name\": \"euler-sincos\"}, got " + spec.dump());
+  }
+  const auto it = spec.find("name");
+  if (it == spec.end() || !it->is_string()) {
+    throw ConfigError("encoding: key 'name' must be a string, one of " + known_names());
+  }
+  const std::string name = it->get<std::string>();
+  for (const Entry& e : kEncodings) {
+    if (name == e.name) return e.make(layout, spec);
+  }
+  throw ConfigError("encoding: key 'name' is '" + name + "'; known encodings are " + known_names());
+}
+
+}  // namespace handretarget
