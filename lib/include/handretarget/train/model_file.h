@@ -1,0 +1,50 @@
+// The model file container: a versioned binary format holding one JSON header and named
+// float32 matrices. The file is treated as hostile input when read.
+//
+// Layout (all integers little-endian):
+//   bytes 0..7    magic "HRTMODEL"
+//   bytes 8..11   uint32 format version (kModelFormatVersion)
+//   bytes 12..15  uint32 reserved, 0
+//   bytes 16..23  uint64 header length H (at most kMaxHeaderBytes)
+//   bytes 24..24+H-1   UTF-8 JSON header; its "tensors" array lists {name, shape:[r,c], offset}
+//                      with offsets in bytes from the start of the data section; "data_bytes"
+//                      and "data_crc32" describe the data section
+//   bytes 24+H..  data section: each tensor's r*c float32 values, row-major, little-endian
+// docs/model-format.md describes the header's fields.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "handretarget/core/tensor.h"
+
+namespace handretarget {
+
+inline constexpr char kModelMagic[8] = {'H', 'R', 'T', 'M', 'O', 'D', 'E', 'L'};
+inline constexpr std::uint32_t kModelFormatVersion = 1;
+inline constexpr std::uint64_t kMaxHeaderBytes = 100ull << 20;  // as safetensors' reader
+
+struct NamedMatrix {
+  std::string name;
+  Matrix value;
+};
+
+// header must be an object; its "tensors", "data_bytes" and "data_crc32" keys are written here.
+std::string serialize_model_file(nlohmann::json header, const std::vector<NamedMatrix>& tensors);
+
+struct ParsedModelFile {
+  nlohmann::json header;
+  std::vector<NamedMatrix> tensors;  // in header order
+};
+// Checks magic, version, header length against the size, JSON syntax, every tensor range
+// (in bounds, no overlap, no overflow), the checksum and that every value is finite.
+// ParseError "<name>: ..." naming the field or byte offset otherwise.
+ParsedModelFile parse_model_file(std::string_view bytes, const std::string& name);
+
+std::uint32_t crc32(std::string_view bytes);
+
+}  // namespace handretarget

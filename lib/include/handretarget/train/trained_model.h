@@ -1,0 +1,51 @@
+// A trained model as the model file holds it: hand layout, preprocessing (encoding, scaler),
+// architecture and weights, and training metadata. Prediction reproduces the preprocessing
+// recorded here exactly.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "handretarget/data/encoding.h"
+#include "handretarget/data/hand_layout.h"
+#include "handretarget/data/scaler.h"
+#include "handretarget/models/model.h"
+
+namespace handretarget {
+
+struct TrainedModel {
+  HandLayout layout;
+  std::unique_ptr<TargetEncoding> encoding;
+  StandardScaler scaler;  // on the encoded targets
+  std::unique_ptr<Model> model;
+  // {"zscore_threshold": t, "filter": bool, "context": T} as used in training.
+  nlohmann::json preprocessing = nlohmann::json::object();
+  // Config, data files and hashes, figures, seed, build: for people, not for prediction.
+  nlohmann::json training = nlohmann::json::object();
+
+  int context() const { return model->io().context; }
+  // inputs:[N, 4*context] -> raw model outputs [N, outputs], eval mode, no graph, batched.
+  Matrix predict_outputs(const Eigen::MatrixXd& inputs) const;
+  // Model outputs -> encoded targets in the scaler's (standardised) space.
+  Eigen::MatrixXd outputs_to_scaled(const Matrix& outputs) const;
+  // Scaled encoded targets -> angles [N, n_angles], degrees in (-180, 180].
+  Eigen::MatrixXd scaled_to_angles(const Eigen::MatrixXd& scaled) const;
+  // Angles -> scaled encoded targets (the regression targets).
+  Eigen::MatrixXd angles_to_scaled(const Eigen::MatrixXd& angles) const;
+  Eigen::MatrixXd predict_angles(const Eigen::MatrixXd& inputs) const;
+  // One line for logs: "fcnn, 27 angles (TIM), euler-sincos 42 targets, context 1, 185k params".
+  std::string summary() const;
+};
+
+// Atomic (see atomic_file.h).
+void save_trained_model(const std::string& path, const TrainedModel& m);
+std::string serialize_trained_model(const TrainedModel& m);
+// ParseError naming the file and field for a truncated, corrupt, wrong-version or inconsistent file.
+TrainedModel load_trained_model(const std::string& path);
+TrainedModel parse_trained_model(std::string_view bytes, const std::string& name);
+
+}  // namespace handretarget

@@ -1,0 +1,165 @@
+#include "handretarget/train/model_file.h"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "handretarget/core/errors.h"
+
+namespace handretarget {
+
+static_assert(std::endian::native == std::endian::little,
+              "the model file stores little-endian floats; add byte swapping for this platform");
+
+namespace {
+
+std::array<std::uint32_t, 256> make_crc_table() {
+  std::array<std::uint32_t, 256> t{};
+  for (std::uint32_t i = 0; i < 256; ++i) {
+    std::uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    t[i] = c;
+  }
+  return t;
+}
+
+void put_u32(std::string& s, std::uint32_t v) {
+  char b[4];
+  std::memcpy(b, &v, 4);
+  s.append(b, 4);
+}
+void put_u64(std::string& s, std::uint64_t v) {
+  char b[8];
+  std::memcpy(b, &v, 8);
+  s.append(b, 8);
+}
+template <typename T>
+T get_le(std::string_view bytes, std::size_t at) {
+  T v;
+  std::memcpy(&v, bytes.data() + at, sizeof(T));
+  return v;
+}
+
+[[noreturn]] void fail(const std::string& name, const std::string& what) {
+  throw ParseError(name + ": " + what);
+}
+
+}  // namespace
+
+std::uint32_t crc32(std::string_view bytes) {
+  static const std::array<std::uint32_t, 256> table = make_crc_table();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (unsigned char ch : bytes) c = table[(c ^ ch) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+std::string serialize_model_file(nlohmann::json header, const std::vector<NamedMatrix>& tensors) {
+  std::string data;
+  nlohmann::json list = nlohmann::json::array();
+  for (const NamedMatrix& t : tensors) {
+    list.push_back({{"name", t.name}, {"shape", {t.value.rows(), t.value.cols()}}, {"offset", data.size()}});
+    data.append(reinterpret_cast<const char*>(t.value.data()),
+                static_cast<std::size_t>(t.value.size()) * sizeof(float));
+  }
+  header["tensors"] = list;
+  header["data_bytes"] = data.size();
+  header["data_crc32"] = crc32(data);
+  const std::string h = header.dump(1);
+  std::string out(kModelMagic, sizeof(kModelMagic));
+  put_u32(out, kModelFormatVersion);
+  put_u32(out, 0);
+  put_u64(out, h.size());
+  out += h;
+  out += data;
+  return out;
+}
+
+ParsedModelFile parse_model_file(std::string_view bytes, const std::string& name) {
+  constexpr std::size_t kPrefix = 24;
+  if (bytes.size() < kPrefix) {
+    fail(name, "file is " + std::to_string(bytes.size()) +
+                   " bytes, shorter than the 24-byte model-file prefix (truncated or not a model file)");
+  }
+  if (std::memcmp(bytes.data(), kModelMagic, sizeof(kModelMagic)) != 0) {
+    fail(name, "bytes 0-7: wrong magic, expected \"HRTMODEL\" (not a handretarget model file)");
+  }
+  const auto version = get_le<std::uint32_t>(bytes, 8);
+  if (version != kModelFormatVersion) {
+    fail(name, "byte 8: format version " + std::to_string(version) + ", this build reads version " +
+                   std::to_string(kModelFormatVersion));
+  }
+  const auto header_len = get_le<std::uint64_t>(bytes, 16);
+  if (header_len > kMaxHeaderBytes) {
+    fail(name, "byte 16: header length " + std::to_string(header_len) + " exceeds the cap of " +
+                   std::to_string(kMaxHeaderBytes) + " bytes");
+  }
+  if (header_len > bytes.size() - kPrefix) {
+    fail(name, "byte 16: header length " + std::to_string(header_len) + " runs past the end of the " +
+                   std::to_string(bytes.size()) + "-byte file (truncated)");
+  }
+  ParsedModelFile out;
+  try {
+    out.header = nlohmann::json::parse(bytes.substr(kPrefix, header_len));
+  } catch (const nlohmann::json::parse_error& e) {
+    fail(name, "header is not valid JSON (at header byte " + std::to_string(e.byte) + ")");
+  }
+  if (!out.header.is_object()) fail(name, "header: expected a JSON object");
+  const std::string_view data = bytes.substr(kPrefix + header_len);
+  auto field = [&](const char* key) -> const nlohmann::json& {
+    if (!out.header.contains(key)) fail(name, std::string("header: missing field '") + key + "'");
+    return out.header.at(key);
+  };
+  const nlohmann::json& data_bytes = field("data_bytes");
+  if (!data_bytes.is_number_unsigned() || data_bytes.get<std::uint64_t>() != data.size()) {
+    fail(name, "header.data_bytes is " + data_bytes.dump() + " but the data section has " +
+                   std::to_string(data.size()) + " bytes (truncated or padded file)");
+  }
+  const nlohmann::json& crc = field("data_crc32");
+  if (!crc.is_number_unsigned() || crc.get<std::uint64_t>() != crc32(data)) {
+    fail(name, "data checksum mismatch (header.data_crc32 " + crc.dump() + ", data has " +
+                   std::to_string(crc32(data)) + "): the file is corrupt");
+  }
+  const nlohmann::json& list = field("tensors");
+  if (!list.is_array()) fail(name, "header.tensors: expected an array");
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> ranges;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const nlohmann::json& t = list[i];
+    const std::string where = "header.tensors[" + std::to_string(i) + "]";
+    if (!t.is_object() || !t.contains("name") || !t["name"].is_string() || !t.contains("shape") ||
+        !t["shape"].is_array() || t["shape"].size() != 2 || !t["shape"][0].is_number_unsigned() ||
+        !t["shape"][1].is_number_unsigned() || !t.contains("offset") ||
+        !t["offset"].is_number_unsigned()) {
+      fail(name, where + ": expected {name: string, shape: [rows, cols], offset: bytes}");
+    }
+    const auto r = t["shape"][0].get<std::uint64_t>();
+    const auto c = t["shape"][1].get<std::uint64_t>();
+    const auto off = t["offset"].get<std::uint64_t>();
+    const std::uint64_t limit = data.size() / sizeof(float);
+    if ((c != 0 && r > limit / c) || r * c > limit) {
+      fail(name, where + " ('" + t["name"].get<std::string>() + "'): shape [" + std::to_string(r) +
+                     "," + std::to_string(c) + "] does not fit in the data section");
+    }
+    const std::uint64_t len = r * c * sizeof(float);
+    if (off > data.size() || len > data.size() - off) {
+      fail(name, where + " ('" + t["name"].get<std::string>() + "'): bytes " + std::to_string(off) +
+                     "+" + std::to_string(len) + " run past the data section of " +
+                     std::to_string(data.size()) + " bytes");
+    }
+    ranges.emplace_back(off, off + len);
+    NamedMatrix m{t["name"].get<std::string>(),
+                  Matrix(static_cast<Index>(r), static_cast<Index>(c))};
+    if (len > 0) std::memcpy(m.value.data(), data.data() + off, len);
+    if (!m.value.allFinite()) fail(name, "tensor '" + m.name + "' holds NaN or Inf values");
+    out.tensors.push_back(std::move(m));
+  }
+  std::sort(ranges.begin(), ranges.end());
+  for (std::size_t i = 1; i < ranges.size(); ++i) {
+    if (ranges[i].first < ranges[i - 1].second) fail(name, "header.tensors: data ranges overlap");
+  }
+  return out;
+}
+
+}  // namespace handretarget

@@ -1,0 +1,79 @@
+#include "handretarget/train/optimizer.h"
+
+#include <cmath>
+
+#include "handretarget/core/errors.h"
+
+namespace handretarget {
+
+Adam::Adam(std::vector<Tensor> params, const AdamOptions& options)
+    : params_(std::move(params)), options_(options) {
+  for (const Tensor& p : params_) {
+    m_.push_back(Matrix::Zero(p.rows(), p.cols()));
+    v_.push_back(Matrix::Zero(p.rows(), p.cols()));
+  }
+}
+
+void Adam::step() {
+  ++step_;
+  // torch: p -= lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+  const float bc1 = 1.0f - std::pow(options_.beta1, static_cast<float>(step_));
+  const float bc2 = 1.0f - std::pow(options_.beta2, static_cast<float>(step_));
+  const float step_size = options_.lr / bc1;
+  const float inv_sqrt_bc2 = 1.0f / std::sqrt(bc2);
+  const float b1 = options_.beta1, b2 = options_.beta2, wd = options_.weight_decay;
+  const float eps = options_.eps;
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    const Tensor& p = params_[i];
+    if (!p.has_grad()) continue;
+    float* w = p.mutable_value().data();
+    const float* g = p.grad().data();
+    float* m = m_[i].data();
+    float* v = v_[i].data();
+    for (Index k = 0, n = p.shape().numel(); k < n; ++k) {
+      const float gk = g[k] + wd * w[k];
+      m[k] = b1 * m[k] + (1.0f - b1) * gk;
+      v[k] = b2 * v[k] + (1.0f - b2) * gk * gk;
+      w[k] -= step_size * m[k] / (std::sqrt(v[k]) * inv_sqrt_bc2 + eps);
+    }
+  }
+}
+
+void Adam::zero_grad() {
+  for (const Tensor& p : params_) p.zero_grad();
+}
+
+void Adam::set_state(State s) {
+  if (s.m.size() != params_.size() || s.v.size() != params_.size()) {
+    throw ShapeError("Adam::set_state: state has " + std::to_string(s.m.size()) +
+                     " moments, the optimiser has " + std::to_string(params_.size()) + " parameters");
+  }
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    if (s.m[i].rows() != params_[i].rows() || s.m[i].cols() != params_[i].cols() ||
+        s.v[i].rows() != params_[i].rows() || s.v[i].cols() != params_[i].cols()) {
+      throw_shape_error("Adam::set_state", "parameter", params_[i].shape(), "moment",
+                        {s.m[i].rows(), s.m[i].cols()}, "shapes must match");
+    }
+  }
+  step_ = s.step;
+  m_ = std::move(s.m);
+  v_ = std::move(s.v);
+}
+
+float ReduceLROnPlateau::step(float metric, float current_lr) {
+  if (!has_best_ || metric < best_ * (1.0 - options_.threshold)) {
+    best_ = metric;
+    has_best_ = true;
+    bad_epochs_ = 0;
+    return current_lr;
+  }
+  if (++bad_epochs_ > options_.patience) {
+    bad_epochs_ = 0;
+    const float reduced = std::max(current_lr * options_.factor, options_.min_lr);
+    // torch ignores reductions smaller than eps = 1e-8.
+    if (current_lr - reduced > 1e-8f) return reduced;
+  }
+  return current_lr;
+}
+
+}  // namespace handretarget
