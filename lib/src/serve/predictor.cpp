@@ -1,0 +1,144 @@
+#include "handretarget/serve/predictor.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "handretarget/core/errors.h"
+#include "handretarget/data/hand_layout.h"
+
+namespace handretarget {
+
+struct Predictor::Core {
+  TrainedModel model;
+  std::unique_ptr<InferencePlan> plan;
+  Index frame_inputs = kGloveInputs;
+  int context = 1;
+  Index outputs = 0;
+  int n_angles = 0;
+};
+
+namespace {
+
+void check_servable(const TrainedModel& m, const InferencePlan& plan) {
+  if (!m.model || !m.encoding) throw ConfigError("Predictor: the TrainedModel has no model or encoding");
+  const Index in = m.model->input_size();
+  if (m.model->io().frame_inputs != kGloveInputs) {
+    throw ConfigError("Predictor: the model takes " + std::to_string(m.model->io().frame_inputs) +
+                      " inputs per frame; the glove protocol has " + std::to_string(kGloveInputs));
+  }
+  // TrainedModel::outputs_to_scaled is the identity today; a model whose outputs are synergy
+  // components (outputs != encoded targets) needs the inverse projection added here first.
+  if (m.model->output_size() != m.scaler.n_features() ||
+      m.scaler.n_features() != m.encoding->n_encoded()) {
+    throw ConfigError("Predictor: model outputs (" + std::to_string(m.model->output_size()) +
+                      "), scaler columns (" + std::to_string(m.scaler.n_features()) +
+                      ") and encoded targets (" + std::to_string(m.encoding->n_encoded()) +
+                      ") must agree");
+  }
+  if (plan.input_size() != in || plan.output_size() != m.model->output_size()) {
+    throw ConfigError("Predictor: the inference plan maps " + std::to_string(plan.input_size()) +
+                      " -> " + std::to_string(plan.output_size()) + ", the model " +
+                      std::to_string(in) + " -> " + std::to_string(m.model->output_size()));
+  }
+}
+
+}  // namespace
+
+Predictor::Predictor(TrainedModel model) : Predictor(std::move(model), nullptr) {}
+
+Predictor::Predictor(TrainedModel model, std::unique_ptr<InferencePlan> plan)
+    : core_(std::make_unique<Core>()) {
+  if (!model.model) throw ConfigError("Predictor: the TrainedModel has no model");
+  model.model->eval();
+  core_->model = std::move(model);
+  // The plan may refer to the model, which stays at one address inside core_ from here on.
+  core_->plan = plan ? std::move(plan) : compile_inference(*core_->model.model);
+  check_servable(core_->model, *core_->plan);
+  core_->frame_inputs = core_->model.model->io().frame_inputs;
+  core_->context = core_->model.context();
+  core_->outputs = core_->model.model->output_size();
+  core_->n_angles = core_->model.layout.n_angles();
+}
+
+Predictor Predictor::from_file(const std::string& path) { return Predictor(load_trained_model(path)); }
+
+Predictor::Predictor(Predictor&&) noexcept = default;
+Predictor& Predictor::operator=(Predictor&&) noexcept = default;
+Predictor::~Predictor() = default;
+
+const TrainedModel& Predictor::model() const { return core_->model; }
+const HandLayout& Predictor::layout() const { return core_->model.layout; }
+int Predictor::n_angles() const { return core_->n_angles; }
+int Predictor::context() const { return core_->context; }
+std::string Predictor::summary() const { return core_->model.summary(); }
+
+Predictor::Stream::Stream(const Predictor& predictor)
+    : core_(predictor.core_.get()),
+      ws_(core_->plan->make_workspace()),
+      window_(static_cast<std::size_t>(core_->frame_inputs * core_->context), 0.0f),
+      outputs_(static_cast<std::size_t>(core_->outputs), 0.0f) {}
+
+Predictor::Stream::Stream(Stream&&) noexcept = default;
+Predictor::Stream& Predictor::Stream::operator=(Stream&&) noexcept = default;
+Predictor::Stream::~Stream() = default;
+
+void Predictor::Stream::reset() { frames_ = 0; }
+
+void Predictor::Stream::predict(const float* inputs, float* angles_out) {
+  const std::size_t f = static_cast<std::size_t>(core_->frame_inputs);
+  const std::size_t slots = static_cast<std::size_t>(core_->context);
+  if (frames_ == 0) {
+    for (std::size_t s = 0; s < slots; ++s) std::memcpy(window_.data() + s * f, inputs, f * sizeof(float));
+  } else if (slots > 1) {
+    // T is small (a handful of frames): shifting 4*(T-1) floats beats ring-buffer indexing,
+    // because the plan wants one contiguous oldest-first window anyway.
+    std::memmove(window_.data(), window_.data() + f, (slots - 1) * f * sizeof(float));
+    std::memcpy(window_.data() + (slots - 1) * f, inputs, f * sizeof(float));
+  } else {
+    std::memcpy(window_.data(), inputs, f * sizeof(float));
+  }
+  ++frames_;
+  predict_window(window_.data(), angles_out);
+}
+
+void Predictor::Stream::predict(std::span<const float, 4> inputs, std::span<float> angles_out) {
+  if (angles_out.size() < static_cast<std::size_t>(core_->n_angles)) {
+    throw ShapeError("Predictor::Stream::predict: angles_out has " + std::to_string(angles_out.size()) +
+                     " floats, the layout has " + std::to_string(core_->n_angles) + " angles");
+  }
+  predict(inputs.data(), angles_out.data());
+}
+
+void Predictor::Stream::predict_window(const float* window, float* angles_out) {
+  core_->plan->run(window, outputs_.data(), *ws_);
+  // outputs_to_scaled is the identity for models without a synergy head (checked at construction).
+  core_->model.scaler.inverse_transform_row(outputs_.data(), outputs_.data());
+  core_->model.encoding->decode_row(outputs_.data(), angles_out);
+}
+
+Eigen::MatrixXd Predictor::predict_batch(const Eigen::MatrixXd& inputs) const {
+  const Index window = core_->frame_inputs * core_->context;
+  const bool stream = inputs.cols() == core_->frame_inputs;
+  if (!stream && inputs.cols() != window) {
+    throw ShapeError("Predictor::predict_batch: inputs are [" + std::to_string(inputs.rows()) + "," +
+                     std::to_string(inputs.cols()) + "]; expected [N," +
+                     std::to_string(core_->frame_inputs) + "] (a stream) or [N," + std::to_string(window) +
+                     "] (windows of context " + std::to_string(core_->context) + ")");
+  }
+  Stream s(*this);
+  std::vector<float> row(static_cast<std::size_t>(inputs.cols()));
+  std::vector<float> angles(static_cast<std::size_t>(core_->n_angles));
+  Eigen::MatrixXd out(inputs.rows(), core_->n_angles);
+  for (Index r = 0; r < inputs.rows(); ++r) {
+    for (Index c = 0; c < inputs.cols(); ++c) row[static_cast<std::size_t>(c)] = static_cast<float>(inputs(r, c));
+    if (stream) {
+      s.predict(row.data(), angles.data());
+    } else {
+      s.predict_window(row.data(), angles.data());
+    }
+    for (int a = 0; a < core_->n_angles; ++a) out(r, a) = angles[static_cast<std::size_t>(a)];
+  }
+  return out;
+}
+
+}  // namespace handretarget

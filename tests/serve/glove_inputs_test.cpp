@@ -1,0 +1,48 @@
+// The input-only CSV reader used by `handretarget-predict csv`.
+#include <cmath>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "handretarget/core/errors.h"
+#include "handretarget/serve/glove_inputs.h"
+
+using namespace handretarget;
+
+namespace {
+GloveInputs parse(const std::string& text) { return parse_glove_inputs("g.csv", text.data(), text.data() + text.size()); }
+}  // namespace
+
+TEST_CASE("glove inputs: only the 4 input columns are needed, in any order", "[serve][csv]") {
+  const GloveInputs g = parse("IndexClosure, ThumbAbduction,ThumbClosure,MiddleClosure\n0.1,0.2,0.3,0.4\n0.5,0.6,0.7,0.8\n\n");
+  REQUIRE(g.rows() == 2);
+  CHECK(g.inputs(0, 0) == 0.3);  // ThumbClosure
+  CHECK(g.inputs(0, 1) == 0.1);  // IndexClosure
+  CHECK(g.inputs(0, 2) == 0.4);  // MiddleClosure
+  CHECK(g.inputs(0, 3) == 0.2);  // ThumbAbduction
+  CHECK(g.timestamps.empty());
+  CHECK(g.lines == std::vector<long>{2, 3});
+}
+
+TEST_CASE("glove inputs: TimeStamp is kept and angle columns are ignored", "[serve][csv]") {
+  const GloveInputs g = parse(
+      "TimeStamp, Joint1Tx,ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\r\n"
+      "0.05,12.5,0,1,0.5,0.25\r\n0.10,-3,1,0,0.5,nan\r\n");
+  REQUIRE(g.rows() == 2);
+  CHECK(g.timestamps == std::vector<double>{0.05, 0.10});
+  CHECK(g.inputs(1, 0) == 1.0);
+  CHECK(std::isnan(g.inputs(1, 3)));  // left for the input policy
+}
+
+TEST_CASE("glove inputs: errors name file, line and column", "[serve][csv]") {
+  CHECK_THROWS_WITH(parse("ThumbClosure,IndexClosure,MiddleClosure\n0,0,0\n"),
+                    Catch::Contains("g.csv:1") && Catch::Contains("ThumbAbduction"));
+  CHECK_THROWS_WITH(parse("ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n0,0,x,0\n"),
+                    Catch::Contains("g.csv:2") && Catch::Contains("MiddleClosure"));
+  CHECK_THROWS_WITH(parse("ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n0,0,0\n"),
+                    Catch::Contains("g.csv:2") && Catch::Contains("cells"));
+  CHECK_THROWS_AS(parse(""), ParseError);
+  CHECK_THROWS_AS(parse("ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n"), ParseError);
+  CHECK_THROWS_AS(parse(std::string("ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n0,0,\0,0\n", 63)), ParseError);
+  CHECK_THROWS_AS(read_glove_inputs("/nonexistent/g.csv"), IoError);
+}

@@ -1,0 +1,498 @@
+// Reliability of handretarget-predict serve against a real server process on loopback
+// (RELIABILITY.md S1-S16, M6). Replies are checked against the library's Predictor fed the same
+// sanitised inputs. Each test keeps another client connected and checks it is still served.
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "handretarget/serve/predictor.h"
+#include "handretarget/serve/protocol.h"
+#include "handretarget/train/atomic_file.h"
+#include "serve/serve_test_util.h"
+#include "serve/server_process.h"
+
+using namespace handretarget;
+using namespace handretarget::test;
+
+namespace {
+
+constexpr int kAngles = 27;
+constexpr std::size_t kReply = reply_bytes(kAngles);
+
+const std::string& model_file() { return small_fcnn_file(1); }
+
+const Predictor& reference_predictor() {
+  static const Predictor p = Predictor::from_file(model_file());
+  return p;
+}
+
+// What the server must answer on one connection: the library's stream after the input policy.
+class Mirror {
+ public:
+  Mirror() : stream_(reference_predictor()) {}
+  std::vector<float> expect(RequestInputs in) {
+    sanitizer_.apply(in);
+    std::vector<float> out(kAngles);
+    stream_.predict(in.data(), out.data());
+    return out;
+  }
+
+ private:
+  Predictor::Stream stream_;
+  InputSanitizer sanitizer_;
+};
+
+std::vector<std::byte> encode_frames(const std::vector<RequestInputs>& frames) {
+  std::vector<std::byte> b(frames.size() * kRequestBytes);
+  for (std::size_t i = 0; i < frames.size(); ++i) encode_request(frames[i], b.data() + i * kRequestBytes);
+  return b;
+}
+
+std::vector<RequestInputs> random_frames(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<RequestInputs> f(n);
+  for (auto& x : f) x = {u(rng), u(rng), u(rng), u(rng)};
+  return f;
+}
+
+// Replies (n * kReply bytes) against a mirror fed frames; also checks every value is finite.
+void check_replies(const std::vector<std::byte>& bytes, const std::vector<RequestInputs>& frames, Mirror& mirror) {
+  REQUIRE(bytes.size() == frames.size() * kReply);
+  std::vector<float> got(kAngles);
+  double worst = 0.0;
+  bool finite = true;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    decode_reply(bytes.data() + i * kReply, got);
+    const std::vector<float> want = mirror.expect(frames[i]);
+    for (int a = 0; a < kAngles; ++a) {
+      finite = finite && std::isfinite(got[static_cast<std::size_t>(a)]);
+      const double d = std::fmod(std::abs(double{got[static_cast<std::size_t>(a)]} - want[static_cast<std::size_t>(a)]), 360.0);
+      worst = std::max(worst, std::min(d, 360.0 - d));
+    }
+  }
+  CHECK(finite);
+  CHECK(worst < 1e-4);
+}
+
+// One request/reply on c, checked; the "other client" every test keeps alive.
+bool round_trip_ok(TestClient& c, Mirror& m, unsigned seed) {
+  const auto frames = random_frames(1, seed);
+  const auto req = encode_frames(frames);
+  std::vector<std::byte> reply(kReply);
+  if (!c.send_all(req.data(), req.size()) || !c.recv_exact(reply.data(), reply.size(), 2.0)) return false;
+  std::vector<float> got(kAngles);
+  decode_reply(reply.data(), got);
+  const std::vector<float> want = m.expect(frames[0]);
+  for (int a = 0; a < kAngles; ++a) {
+    if (std::abs(got[static_cast<std::size_t>(a)] - want[static_cast<std::size_t>(a)]) > 1e-3f) return false;
+  }
+  return true;
+}
+
+// The server most cases share: started once, with a short send timeout for the S4 case.
+ServerProcess& shared_server() {
+  static std::unique_ptr<ServerProcess> s = [] {
+    auto p = std::make_unique<ServerProcess>(std::vector<std::string>{
+        "serve", "--model", model_file(), "--port", "0", "--max-clients", "100", "--send-timeout", "1"});
+    if (p->wait_ready() == 0) FAIL("server did not start: " << p->read_stderr());
+    return p;
+  }();
+  REQUIRE(s->running());
+  return *s;
+}
+
+// A client that stays connected through a test and must keep being served.
+struct Bystander {
+  TestClient client;
+  Mirror mirror;
+  unsigned seed = 1000;
+  explicit Bystander(int port) : client(port) { REQUIRE(ok()); }
+  bool ok() { return round_trip_ok(client, mirror, seed++); }
+};
+
+std::vector<double> timed_round_trips(TestClient& c, int n) {
+  std::vector<double> us;
+  const auto req = encode_frames(random_frames(1, 5));
+  std::vector<std::byte> reply(kReply);
+  for (int i = 0; i < n; ++i) {
+    const auto t0 = TestClock::now();
+    if (!c.send_all(req.data(), req.size()) || !c.recv_exact(reply.data(), reply.size(), 2.0)) break;
+    us.push_back(std::chrono::duration<double, std::micro>(TestClock::now() - t0).count());
+  }
+  std::sort(us.begin(), us.end());
+  return us;
+}
+
+double p99(const std::vector<double>& sorted) {
+  return sorted.empty() ? 1e12 : sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
+}
+
+}  // namespace
+
+TEST_CASE("S1: a frame split 10 + 6 bytes gets one reply, only after byte 16", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  TestClient c(s.port());
+  Mirror m;
+  const auto frames = random_frames(1, 1);
+  const auto b = encode_frames(frames);
+  REQUIRE(c.send_all(b.data(), 10));
+  CHECK(c.quiet_for(0.15));
+  REQUIRE(c.send_all(b.data() + 10, 6));
+  std::vector<std::byte> reply(kReply);
+  REQUIRE(c.recv_exact(reply.data(), reply.size(), 2.0));
+  CHECK(c.quiet_for(0.05));
+  check_replies(reply, frames, m);
+  CHECK(other.ok());
+}
+
+TEST_CASE("S2: 50 frames written one byte at a time equal the batch results", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  TestClient c(s.port());
+  Mirror m;
+  const auto frames = random_frames(50, 2);
+  const auto b = encode_frames(frames);
+  for (std::size_t i = 0; i < b.size(); ++i) REQUIRE(c.send_all(b.data() + i, 1));
+  std::vector<std::byte> replies(frames.size() * kReply);
+  REQUIRE(c.recv_exact(replies.data(), replies.size(), 5.0));
+  check_replies(replies, frames, m);
+  CHECK(other.ok());
+}
+
+TEST_CASE("S3: 100 pipelined frames in one write give 100 replies in order", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  TestClient c(s.port());
+  Mirror m;
+  const auto frames = random_frames(100, 3);
+  const auto b = encode_frames(frames);
+  REQUIRE(c.send_all(b.data(), b.size()));
+  std::vector<std::byte> replies(frames.size() * kReply);
+  REQUIRE(c.recv_exact(replies.data(), replies.size(), 5.0));
+  CHECK(c.quiet_for(0.05));
+  check_replies(replies, frames, m);
+  CHECK(other.ok());
+}
+
+TEST_CASE("S4: a client that never reads is bounded and closed, others keep low latency", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  const int fds_before = s.fd_count();
+  const long rss_before = s.rss_kib();
+  TestClient hog(s.port(), 4096);  // small receive buffer: the server's backlog fills quickly
+  const auto chunk = encode_frames(random_frames(256, 4));
+  std::size_t sent = 0;
+  const auto deadline = after_s(3.0);
+  // Write until the server stops reading (our sends stall for 200 ms), at most 64 MiB.
+  while (sent < (64u << 20) && TestClock::now() < deadline) {
+    pollfd pf{hog.fd(), POLLOUT, 0};
+    if (::poll(&pf, 1, 200) <= 0) break;
+    const ssize_t k = ::send(hog.fd(), chunk.data(), chunk.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (k <= 0) break;
+    sent += static_cast<std::size_t>(k);
+  }
+  INFO("sent " << sent << " bytes before the server stopped reading");
+  CHECK(sent < (64u << 20));  // the server did stop reading
+  const std::vector<double> rtt = timed_round_trips(other.client, 300);
+  CHECK(rtt.size() == 300);
+  INFO("bystander p99 " << p99(rtt) << " us while the hog is stalled");
+  CHECK(p99(rtt) < 20000.0);  // loose for a loaded CI box; typically tens of microseconds
+  const long rss_after = s.rss_kib();
+  CHECK(rss_after - rss_before < 16 * 1024);
+  // The send timeout (1 s) closes the hog; its descriptor goes away.
+  CHECK(s.wait_fd_count(fds_before, 4.0) == fds_before);
+  CHECK(hog.closed_by_peer(2.0));
+  CHECK(other.ok());
+}
+
+TEST_CASE("S5/S6: resets mid-frame and while replies are queued are cleaned up", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  const int fds_before = s.fd_count();
+  SECTION("S5: reset after 7 bytes") {
+    TestClient c(s.port());
+    const auto b = encode_frames(random_frames(1, 5));
+    REQUIRE(c.send_all(b.data(), 7));
+    CHECK(s.wait_fd_count(fds_before + 1, 2.0) == fds_before + 1);
+    c.reset();
+  }
+  SECTION("S6: reset with 2000 replies on the way (no SIGPIPE)") {
+    for (int round = 0; round < 5; ++round) {
+      TestClient c(s.port(), 4096);
+      const auto b = encode_frames(random_frames(2000, 6));
+      REQUIRE(c.send_all(b.data(), b.size()));
+      std::vector<std::byte> first(kReply);
+      REQUIRE(c.recv_exact(first.data(), first.size(), 2.0));
+      c.reset();
+    }
+  }
+  CHECK(s.wait_fd_count(fds_before, 3.0) == fds_before);
+  CHECK(s.running());
+  CHECK_FALSE(s.wait_exit(0.0).has_value());
+  CHECK(other.ok());
+}
+
+TEST_CASE("S7: NaN, Inf, -1, 2, 1e30 and denormal inputs give the policy's finite outputs", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  TestClient c(s.port());
+  Mirror m;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const float den = std::numeric_limits<float>::denorm_min();
+  const std::vector<RequestInputs> frames = {
+      {nan, nan, nan, nan},   {0.3f, 0.6f, 0.9f, 0.2f}, {nan, inf, -inf, nan}, {-1.0f, 2.0f, 1e30f, -1e30f},
+      {den, -den, 0.5f, den}, {inf, 0.1f, nan, 0.7f},   {-0.0f, 1.0f, 0.0f, 1.0f}};
+  const auto b = encode_frames(frames);
+  REQUIRE(c.send_all(b.data(), b.size()));
+  std::vector<std::byte> replies(frames.size() * kReply);
+  REQUIRE(c.recv_exact(replies.data(), replies.size(), 2.0));
+  check_replies(replies, frames, m);
+  CHECK(other.ok());
+}
+
+TEST_CASE("S8: 1 MiB of random bytes: every 16 bytes give a finite reply", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  TestClient c(s.port());
+  std::mt19937 rng(8);
+  std::vector<std::byte> garbage(1u << 20);
+  for (auto& x : garbage) x = static_cast<std::byte>(rng() & 0xff);
+  std::vector<RequestInputs> frames(garbage.size() / kRequestBytes);
+  for (std::size_t i = 0; i < frames.size(); ++i) frames[i] = decode_request(garbage.data() + i * kRequestBytes);
+  std::vector<std::byte> replies(frames.size() * kReply);
+  std::size_t sent = 0, got = 0;
+  const auto deadline = after_s(10.0);
+  // Write and read at once: 1 MiB of requests is 6.75 MiB of replies.
+  while (got < replies.size() && TestClock::now() < deadline) {
+    pollfd pf{c.fd(), static_cast<short>(POLLIN | (sent < garbage.size() ? POLLOUT : 0)), 0};
+    if (::poll(&pf, 1, remaining_ms(deadline)) <= 0) break;
+    if ((pf.revents & POLLOUT) && sent < garbage.size()) {
+      const ssize_t k = ::send(c.fd(), garbage.data() + sent, std::min<std::size_t>(garbage.size() - sent, 8192),
+                               MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (k > 0) sent += static_cast<std::size_t>(k);
+    }
+    if (pf.revents & POLLIN) {
+      const ssize_t k = ::recv(c.fd(), replies.data() + got, replies.size() - got, MSG_DONTWAIT);
+      if (k == 0) break;
+      if (k > 0) got += static_cast<std::size_t>(k);
+    }
+  }
+  REQUIRE(got == replies.size());
+  Mirror m;
+  check_replies(replies, frames, m);
+  CHECK(other.ok());
+}
+
+TEST_CASE("S10: 64 concurrent clients each get their own correct replies", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  Bystander other(s.port());
+  constexpr int kClients = 64, kRequests = 40;
+  std::atomic<int> good{0};
+  std::vector<std::vector<double>> rtts(kClients);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kClients; ++t) {
+    threads.emplace_back([&, t] {
+      try {
+        TestClient c(s.port());
+        Mirror m;  // each client's own stream: replies must not mix between connections
+        const auto frames = random_frames(kRequests, 100 + static_cast<unsigned>(t));
+        bool ok = true;
+        for (int i = 0; i < kRequests && ok; ++i) {
+          std::byte req[16];
+          encode_request(frames[static_cast<std::size_t>(i)], req);
+          std::byte rep[kReply];
+          const auto t0 = TestClock::now();
+          ok = c.send_all(req, 16) && c.recv_exact(rep, kReply, 3.0);
+          rtts[static_cast<std::size_t>(t)].push_back(std::chrono::duration<double, std::micro>(TestClock::now() - t0).count());
+          if (!ok) break;
+          std::vector<float> v(kAngles);
+          decode_reply(rep, v);
+          const auto want = m.expect(frames[static_cast<std::size_t>(i)]);
+          for (int a = 0; a < kAngles; ++a) ok = ok && std::abs(v[static_cast<std::size_t>(a)] - want[static_cast<std::size_t>(a)]) < 1e-3f;
+        }
+        if (ok) ++good;
+      } catch (const std::exception&) {
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  CHECK(good.load() == kClients);
+  std::vector<double> all;
+  for (const auto& r : rtts) all.insert(all.end(), r.begin(), r.end());
+  std::sort(all.begin(), all.end());
+  INFO("64-client loopback p99 " << p99(all) << " us");
+  CHECK(p99(all) < 50000.0);  // loose bound under CI load; docs/performance-serving.md has figures
+  CHECK(other.ok());
+}
+
+TEST_CASE("S15: a known input gives the predictor's floats as little-endian bytes, bit-exact", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  TestClient c(s.port());
+  const RequestInputs in{0.25f, 0.5f, 0.75f, 0.125f};
+  // Request bytes written out by hand: 0.25 = 0x3e800000, 0.5 = 0x3f000000, 0.75 = 0x3f400000, 0.125 = 0x3e000000.
+  const unsigned char req[16] = {0, 0, 0x80, 0x3e, 0, 0, 0, 0x3f, 0, 0, 0x40, 0x3f, 0, 0, 0, 0x3e};
+  REQUIRE(c.send_all(req, 16));
+  std::vector<unsigned char> reply(kReply);
+  REQUIRE(c.recv_exact(reply.data(), reply.size(), 2.0));
+  Predictor::Stream stream = reference_predictor().make_stream();
+  std::vector<float> want(kAngles);
+  stream.predict(in.data(), want.data());
+  std::vector<unsigned char> golden;
+  for (float v : want) {
+    const auto u = std::bit_cast<std::uint32_t>(v);
+    for (int k = 0; k < 4; ++k) golden.push_back(static_cast<unsigned char>((u >> (8 * k)) & 0xff));
+  }
+  CHECK(reply == golden);
+}
+
+TEST_CASE("S10: the max-clients + 1st client is closed at once, a freed slot is reused", "[serve][server]") {
+  ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--max-clients", "4"});
+  REQUIRE(s.wait_ready() > 0);
+  std::vector<std::unique_ptr<Bystander>> in;
+  for (int i = 0; i < 4; ++i) in.push_back(std::make_unique<Bystander>(s.port()));
+  TestClient extra(s.port());
+  CHECK(extra.closed_by_peer(1.0));
+  for (auto& b : in) CHECK(b->ok());
+  in.pop_back();
+  bool reused = false;
+  for (int attempt = 0; attempt < 50 && !reused; ++attempt) {  // the server sees the close shortly
+    TestClient again(s.port());
+    Mirror m;
+    reused = round_trip_ok(again, m, 77);
+    if (!reused) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  CHECK(reused);
+}
+
+TEST_CASE("S11: a silent connection is closed after the idle timeout, an active one is kept", "[serve][server]") {
+  ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--idle-timeout", "0.3"});
+  REQUIRE(s.wait_ready() > 0);
+  const int fds_before = s.fd_count();
+  TestClient silent(s.port());
+  TestClient half(s.port());
+  const auto b = encode_frames(random_frames(1, 9));
+  REQUIRE(half.send_all(b.data(), 5));  // a half-sent frame and then nothing (half-open peer)
+  Bystander active(s.port());
+  const auto t0 = TestClock::now();
+  for (int i = 0; i < 8; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    CHECK(active.ok());
+  }
+  CHECK(silent.closed_by_peer(1.0));
+  CHECK(half.closed_by_peer(1.0));
+  const double waited = std::chrono::duration<double>(TestClock::now() - t0).count();
+  CHECK(waited < 2.5);
+  CHECK(active.ok());
+  active.client.reset();
+  CHECK(s.wait_fd_count(fds_before, 2.0) == fds_before);
+}
+
+TEST_CASE("S13: SIGTERM while serving answers the frames received, closes and exits 0", "[serve][server]") {
+  ServerProcess s({"serve", "--model", model_file(), "--port", "0"});
+  REQUIRE(s.wait_ready() > 0);
+  TestClient c(s.port());
+  const auto frames = random_frames(100, 10);
+  const auto b = encode_frames(frames);
+  REQUIRE(c.send_all(b.data(), b.size()));
+  std::vector<std::byte> replies(frames.size() * kReply);
+  REQUIRE(c.recv_exact(replies.data(), kReply, 2.0));  // the server has read (some of) them
+  s.signal(SIGTERM);
+  std::size_t got = kReply;
+  std::size_t rest = 0;
+  CHECK(c.closed_by_peer(3.0, &rest));
+  got += rest;
+  CHECK(got % kReply == 0);  // never half a reply
+  CHECK(got == frames.size() * kReply);  // 1600 bytes arrive in one segment: all were in flight
+  const auto code = s.wait_exit(5.0);
+  REQUIRE(code.has_value());
+  CHECK(*code == 0);
+  CHECK_THAT(s.stdout_text() + s.read_stderr(0.2), Catch::Contains("listening"));
+}
+
+TEST_CASE("S13: a second signal forces exit while a stuck client blocks the drain", "[serve][server]") {
+  ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--drain-timeout", "30", "--send-timeout", "30"});
+  REQUIRE(s.wait_ready() > 0);
+  TestClient hog(s.port(), 4096);
+  const auto chunk = encode_frames(random_frames(256, 11));
+  const auto deadline = after_s(3.0);
+  while (TestClock::now() < deadline) {
+    pollfd pf{hog.fd(), POLLOUT, 0};
+    if (::poll(&pf, 1, 200) <= 0) break;
+    if (::send(hog.fd(), chunk.data(), chunk.size(), MSG_NOSIGNAL | MSG_DONTWAIT) <= 0) break;
+  }
+  s.signal(SIGINT);
+  CHECK_FALSE(s.wait_exit(0.3).has_value());  // still draining: the hog holds unsent replies
+  s.signal(SIGINT);
+  const auto code = s.wait_exit(3.0);
+  REQUIRE(code.has_value());
+  CHECK(*code != 0);
+}
+
+TEST_CASE("S14: a second server on a used port fails clearly, a restart binds at once", "[serve][server]") {
+  auto first = std::make_unique<ServerProcess>(std::vector<std::string>{"serve", "--model", model_file(), "--port", "0"});
+  const int port = first->wait_ready();
+  REQUIRE(port > 0);
+  {
+    // Traffic, so the server's closed connection can leave a TIME_WAIT socket on the port.
+    Bystander b(port);
+    CHECK(b.ok());
+  }
+  ServerProcess second({"serve", "--model", model_file(), "--port", std::to_string(port)});
+  const auto code = second.wait_exit(5.0);
+  REQUIRE(code.has_value());
+  CHECK(*code != 0);
+  const std::string err = second.read_stderr();
+  CHECK_THAT(err, Catch::Contains("in use") && Catch::Contains(std::to_string(port)));
+  first->signal(SIGTERM);
+  REQUIRE(first->wait_exit(5.0) == std::optional<int>(0));
+  first.reset();
+  ServerProcess restarted({"serve", "--model", model_file(), "--port", std::to_string(port)});
+  CHECK(restarted.wait_ready() == port);
+}
+
+TEST_CASE("M6: bad, missing, truncated, corrupt or wrong-version model files stop start-up", "[serve][server]") {
+  const std::string good = read_file(model_file());
+  const std::string dir = serve_temp_dir().string();
+  auto write = [](const std::string& path, const std::string& bytes) {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  };
+  std::string corrupt = good;
+  corrupt[corrupt.size() - 5] = static_cast<char>(corrupt[corrupt.size() - 5] ^ 0x10);
+  std::string version = good;
+  version[8] = static_cast<char>(7);
+  write(dir + "/m6_truncated.hrm", good.substr(0, good.size() * 2 / 3));
+  write(dir + "/m6_corrupt.hrm", corrupt);
+  write(dir + "/m6_version.hrm", version);
+  write(dir + "/m6_empty.hrm", "");
+  for (const std::string name : {"m6_missing.hrm", "m6_truncated.hrm", "m6_corrupt.hrm", "m6_version.hrm", "m6_empty.hrm"}) {
+    const std::string path = dir + "/" + name;
+    ServerProcess s({"serve", "--model", path, "--port", "0"});
+    const auto code = s.wait_exit(5.0);
+    INFO(name);
+    REQUIRE(code.has_value());
+    CHECK(*code != 0);
+    CHECK_THAT(s.read_stderr(), Catch::Contains(path));
+    CHECK_THAT(s.stdout_text(), !Catch::Contains("listening"));
+  }
+}
+
+TEST_CASE("serve refuses a non-loopback host without --allow-remote", "[serve][server]") {
+  ServerProcess s({"serve", "--model", model_file(), "--host", "0.0.0.0", "--port", "0"});
+  const auto code = s.wait_exit(5.0);
+  REQUIRE(code.has_value());
+  CHECK(*code != 0);
+  CHECK_THAT(s.read_stderr(), Catch::Contains("--allow-remote"));
+}

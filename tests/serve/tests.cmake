@@ -1,0 +1,14 @@
+# tests of the serve layer (protocol, predictor) and of the handretarget-predict server process
+target_sources(handretarget_tests PRIVATE
+  ${CMAKE_CURRENT_LIST_DIR}/protocol_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/predictor_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/alloc_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/glove_inputs_test.cpp
+)
+# The server tests run the real binary (POSIX: fork/exec, /proc); they need the apps.
+if(TARGET handretarget-predict AND UNIX)
+  target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/server_test.cpp)
+  target_compile_definitions(handretarget_tests PRIVATE
+    HANDRETARGET_PREDICT_BIN="$<TARGET_FILE:handretarget-predict>")
+  add_dependencies(handretarget_tests handretarget-predict)
+endif()
