@@ -1,0 +1,19 @@
+# handretarget-predict (serve / csv / info) and handretarget-loadgen. Asio is standalone and
+# header-only (Debian libasio-dev); only server.cpp and loadgen.cpp include it.
+find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED DOC "standalone Asio (Debian libasio-dev)")
+
+add_library(handretarget_asio INTERFACE)
+target_include_directories(handretarget_asio SYSTEM INTERFACE ${ASIO_INCLUDE_DIR})
+target_compile_definitions(handretarget_asio INTERFACE ASIO_STANDALONE ASIO_NO_DEPRECATED)
+target_link_libraries(handretarget_asio INTERFACE Threads::Threads)
+
+add_executable(handretarget-predict main.cpp server.cpp)
+target_include_directories(handretarget-predict PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+target_link_libraries(handretarget-predict PRIVATE handretarget::handretarget handretarget_warnings
+                      handretarget_tuning handretarget_asio)
+install(TARGETS handretarget-predict RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(handretarget-loadgen loadgen.cpp)
+target_include_directories(handretarget-loadgen PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+target_link_libraries(handretarget-loadgen PRIVATE handretarget::handretarget handretarget_warnings
+                      handretarget_tuning handretarget_asio)

@@ -1,0 +1,386 @@
+#include "server.h"
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include <asio.hpp>
+
+namespace handretarget::app {
+
+namespace {
+
+using asio::ip::tcp;
+using Clock = std::chrono::steady_clock;
+
+Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+class Server;
+
+// One client. Lives in a shared_ptr held by the server's slot table and by the one pending
+// asio operation, so a handler that runs after close() still finds valid memory.
+class Connection : public std::enable_shared_from_this<Connection> {
+ public:
+  Connection(Server& server, tcp::socket socket, const Predictor& predictor, std::size_t backlog, int slot);
+  void start();
+  void close(std::uint64_t ServerStats::*reason);
+  // SIGINT/SIGTERM: stop reading, answer the whole frames already received, then close.
+  void drain();
+  // Called by the server's sweep timer.
+  void check_timeouts(Clock::time_point now, const ServerOptions& o);
+  bool closed() const { return closed_; }
+
+ private:
+  void pump();
+  void flush();
+  void start_read();
+  std::size_t out_free() const { return out_.size() - out_end_; }
+  void compact_out();
+
+  Server& server_;
+  tcp::socket socket_;
+  Predictor::Stream stream_;
+  FrameAssembler assembler_;
+  InputSanitizer sanitizer_;
+  std::vector<float> angles_;
+  std::vector<std::byte> out_;   // unsent replies in [out_begin_, out_end_)
+  std::size_t out_begin_ = 0;
+  std::size_t out_end_ = 0;
+  std::size_t reply_bytes_;
+  int slot_;
+  bool reading_ = false;
+  bool writing_ = false;
+  bool draining_ = false;
+  bool closed_ = false;
+  Clock::time_point last_read_;
+  Clock::time_point last_send_progress_;
+};
+
+class Server {
+ public:
+  Server(const Predictor& predictor, const ServerOptions& options)
+      : predictor_(predictor),
+        options_(options),
+        io_(ASIO_CONCURRENCY_HINT_UNSAFE_IO),
+        acceptor_(io_),
+        signals_(io_, SIGINT, SIGTERM),
+        sweep_(io_),
+        slots_(static_cast<std::size_t>(std::max(options.max_clients, 0))) {}
+
+  std::string listen() {
+    asio::error_code ec;
+    std::string host = options_.host == "localhost" ? "127.0.0.1" : options_.host;
+    const asio::ip::address addr = asio::ip::make_address(host, ec);
+    if (ec) throw std::runtime_error("--host '" + options_.host + "' is not an IP address (e.g. 127.0.0.1 or ::1)");
+    if (!addr.is_loopback() && !options_.allow_remote) {
+      throw std::runtime_error("--host " + options_.host +
+                               " is not a loopback address; the protocol has no authentication, so "
+                               "binding it needs --allow-remote");
+    }
+    const tcp::endpoint ep(addr, options_.port);
+    const std::string where = host + ":" + std::to_string(options_.port);
+    acceptor_.open(ep.protocol(), ec);
+    if (ec) throw std::runtime_error("cannot open a socket for " + where + ": " + ec.message());
+    // Lets a restarted server bind while old connections sit in TIME_WAIT; on Linux it does not
+    // let two servers listen on one port (that would need SO_REUSEPORT).
+    acceptor_.set_option(tcp::acceptor::reuse_address(true), ec);
+    acceptor_.bind(ep, ec);
+    if (ec) {
+      std::string hint = ec == asio::error::address_in_use ? " (port in use: is another server running? pick another --port)" : "";
+      throw std::runtime_error("cannot listen on " + where + ": " + ec.message() + hint);
+    }
+    acceptor_.listen(asio::socket_base::max_listen_connections, ec);
+    if (ec) {
+      throw std::runtime_error("cannot listen on " + where + ": " + ec.message());
+    }
+    const tcp::endpoint bound = acceptor_.local_endpoint(ec);
+    return host + " port " + std::to_string(bound.port());
+  }
+
+  ServerStats run() {
+    accept();
+    wait_signal();
+    arm_sweep();
+    io_.run();
+    return stats_;
+  }
+
+  const Predictor& predictor() const { return predictor_; }
+  const ServerOptions& options() const { return options_; }
+  ServerStats& stats() { return stats_; }
+  void release(int slot) {
+    slots_[static_cast<std::size_t>(slot)].reset();
+    --active_;
+  }
+
+ private:
+  void accept() {
+    acceptor_.async_accept([this](const asio::error_code& ec, tcp::socket socket) {
+      if (stopping_) return;
+      if (ec) {
+        // EMFILE and friends: retry shortly instead of spinning on a failing accept.
+        ++stats_.errors;
+        accept_retry_ = std::make_unique<asio::steady_timer>(io_, std::chrono::milliseconds(100));
+        accept_retry_->async_wait([this](const asio::error_code& e) { if (!e && !stopping_) accept(); });
+        return;
+      }
+      on_accept(std::move(socket));
+      accept();
+    });
+  }
+
+  void on_accept(tcp::socket socket) {
+    auto free_slot = std::find(slots_.begin(), slots_.end(), nullptr);
+    if (free_slot == slots_.end()) {
+      // The protocol has no error frame: closing is the message (Redis sends an error first).
+      ++stats_.rejected;
+      asio::error_code ignored;
+      socket.close(ignored);
+      return;
+    }
+    const int slot = static_cast<int>(free_slot - slots_.begin());
+    try {
+      auto c = std::make_shared<Connection>(*this, std::move(socket), predictor_, options_.max_backlog_bytes, slot);
+      *free_slot = c;
+      ++active_;
+      ++stats_.accepted;
+      c->start();
+    } catch (const std::exception&) {
+      ++stats_.errors;  // out of memory or a socket option failing: drop this client only
+    }
+  }
+
+  void wait_signal() {
+    signals_.async_wait([this](const asio::error_code& ec, int sig) {
+      if (ec) return;
+      if (stopping_) {
+        std::fprintf(stderr, "handretarget-predict: second signal (%d): exiting now\n", sig);
+        std::fflush(stderr);
+        std::_Exit(2);
+      }
+      stopping_ = true;
+      drain_deadline_ = Clock::now() + seconds(options_.drain_timeout_s);
+      asio::error_code ignored;
+      acceptor_.close(ignored);
+      if (accept_retry_) accept_retry_->cancel();
+      for (auto& c : slots_) {
+        if (!c) continue;
+        auto keep = c;  // drain() may close the connection and release its slot
+        keep->drain();
+      }
+      wait_signal();  // keep listening for the forcing second signal
+      finish_if_done();
+    });
+  }
+
+  void finish_if_done() {
+    if (stopping_ && active_ == 0) {
+      sweep_.cancel();
+      signals_.cancel();
+    }
+  }
+
+  // One timer for all connections: per-request timer resets would cost a syscall-free but
+  // queue-touching cancel/rearm every frame; a coarse sweep costs nothing on the request path.
+  void arm_sweep() {
+    double tick = 0.25;
+    if (options_.idle_timeout_s > 0) tick = std::min(tick, options_.idle_timeout_s / 4);
+    if (options_.send_timeout_s > 0) tick = std::min(tick, options_.send_timeout_s / 4);
+    tick = std::max(tick, 0.005);
+    sweep_.expires_after(seconds(stopping_ ? 0.02 : tick));
+    sweep_.async_wait([this](const asio::error_code& ec) {
+      if (ec) return;
+      const Clock::time_point now = Clock::now();
+      for (auto& c : slots_) {
+        if (!c) continue;
+        auto keep = c;  // check_timeouts may release the slot
+        if (stopping_ && now >= drain_deadline_) {
+          keep->close(&ServerStats::send_timeouts);
+        } else {
+          keep->check_timeouts(now, options_);
+        }
+      }
+      finish_if_done();
+      if (!(stopping_ && active_ == 0)) arm_sweep();
+    });
+  }
+
+  const Predictor& predictor_;
+  ServerOptions options_;
+  asio::io_context io_;
+  tcp::acceptor acceptor_;
+  asio::signal_set signals_;
+  asio::steady_timer sweep_;
+  std::unique_ptr<asio::steady_timer> accept_retry_;
+  std::vector<std::shared_ptr<Connection>> slots_;
+  int active_ = 0;
+  bool stopping_ = false;
+  Clock::time_point drain_deadline_;
+  ServerStats stats_;
+};
+
+Connection::Connection(Server& server, tcp::socket socket, const Predictor& predictor, std::size_t backlog,
+                       int slot)
+    : server_(server),
+      socket_(std::move(socket)),
+      stream_(predictor),
+      angles_(static_cast<std::size_t>(predictor.n_angles())),
+      out_(std::max(backlog, reply_bytes(predictor.n_angles()))),
+      reply_bytes_(reply_bytes(predictor.n_angles())),
+      slot_(slot),
+      last_read_(Clock::now()),
+      last_send_progress_(last_read_) {
+  socket_.set_option(tcp::no_delay(true));
+  socket_.non_blocking(true);
+}
+
+void Connection::start() { pump(); }
+
+void Connection::close(std::uint64_t ServerStats::*reason) {
+  if (closed_) return;
+  closed_ = true;
+  if (reason) ++(server_.stats().*reason);
+  server_.stats().inputs += sanitizer_.counts();
+  asio::error_code ignored;
+  socket_.close(ignored);  // pending operations complete with operation_aborted
+  server_.release(slot_);  // may drop the last owner but one: a pending handler's copy
+}
+
+void Connection::drain() {
+  if (closed_) return;
+  draining_ = true;
+  asio::error_code ignored;
+  if (reading_) socket_.cancel(ignored);  // the read handler then answers what is buffered
+  pump();
+}
+
+void Connection::check_timeouts(Clock::time_point now, const ServerOptions& o) {
+  if (closed_) return;
+  const bool pending = out_end_ > out_begin_;
+  if (pending && o.send_timeout_s > 0 && now - last_send_progress_ > seconds(o.send_timeout_s)) {
+    close(&ServerStats::send_timeouts);
+  } else if (!pending && o.idle_timeout_s > 0 && now - last_read_ > seconds(o.idle_timeout_s)) {
+    close(&ServerStats::idle_closed);
+  }
+}
+
+void Connection::compact_out() {
+  if (out_begin_ == out_end_) {
+    out_begin_ = out_end_ = 0;
+  } else if (out_begin_ > 0 && out_free() < reply_bytes_) {
+    std::copy(out_.begin() + static_cast<std::ptrdiff_t>(out_begin_),
+              out_.begin() + static_cast<std::ptrdiff_t>(out_end_), out_.begin());
+    out_end_ -= out_begin_;
+    out_begin_ = 0;
+  }
+}
+
+void Connection::pump() {
+  if (closed_) return;
+  // Answer whole frames while the backlog has room; the rest wait in the assembler, and we stop
+  // reading until the client drains its replies (bounded memory for clients that never read).
+  RequestInputs in;
+  compact_out();
+  while (out_free() >= reply_bytes_ && assembler_.next(in)) {
+    sanitizer_.apply(in);
+    stream_.predict(in.data(), angles_.data());
+    encode_reply(angles_, out_.data() + out_end_);
+    out_end_ += reply_bytes_;
+    ++server_.stats().requests;
+    compact_out();
+  }
+  flush();
+  if (closed_) return;
+  if (draining_) {
+    if (!reading_ && !writing_ && out_begin_ == out_end_ && assembler_.frames_ready() == 0) {
+      asio::error_code ignored;
+      socket_.shutdown(tcp::socket::shutdown_both, ignored);
+      close(nullptr);
+    }
+    return;
+  }
+  if (!reading_ && out_free() >= reply_bytes_ && !assembler_.full()) start_read();
+}
+
+void Connection::flush() {
+  if (writing_ || out_begin_ == out_end_) return;
+  asio::error_code ec;
+  // Non-blocking send straight away: usually the whole reply goes in this one syscall, with
+  // MSG_NOSIGNAL (asio adds it on Linux; SIGPIPE is also ignored process-wide).
+  const std::size_t n = socket_.write_some(asio::buffer(out_.data() + out_begin_, out_end_ - out_begin_), ec);
+  if (ec && ec != asio::error::would_block && ec != asio::error::try_again) {
+    close(&ServerStats::errors);
+    return;
+  }
+  if (n > 0) {
+    out_begin_ += n;
+    last_send_progress_ = Clock::now();
+  }
+  if (out_begin_ == out_end_) {
+    out_begin_ = out_end_ = 0;
+    return;
+  }
+  // The kernel's send buffer is full: wait for room. The send timeout counts from the last
+  // progress, so a client that reads slowly but steadily is kept.
+  writing_ = true;
+  socket_.async_wait(tcp::socket::wait_write, [self = shared_from_this()](const asio::error_code& e) {
+    self->writing_ = false;
+    if (self->closed_) return;
+    if (e && e != asio::error::operation_aborted) {
+      self->close(&ServerStats::errors);
+      return;
+    }
+    self->pump();
+  });
+}
+
+void Connection::start_read() {
+  reading_ = true;
+  const std::span<std::byte> space = assembler_.prepare();
+  socket_.async_read_some(asio::buffer(space.data(), space.size()),
+                          [self = shared_from_this()](const asio::error_code& ec, std::size_t n) {
+                            self->reading_ = false;
+                            if (self->closed_) return;
+                            if (ec == asio::error::operation_aborted) {
+                              self->pump();  // drain() cancelled the read
+                              return;
+                            }
+                            if (ec == asio::error::eof) {
+                              // Half-close: answer the whole frames received, then close; a
+                              // trailing partial frame is dropped.
+                              self->draining_ = true;
+                              self->pump();
+                              return;
+                            }
+                            if (ec) {
+                              self->close(&ServerStats::errors);  // reset, possibly mid-frame
+                              return;
+                            }
+                            self->assembler_.commit(n);
+                            self->last_read_ = Clock::now();
+                            self->pump();
+                          });
+}
+
+}  // namespace
+
+ServerStats run_server(const Predictor& predictor, const ServerOptions& options,
+                       const std::function<void(const std::string& address)>& on_ready) {
+  if (options.max_clients < 1) throw std::runtime_error("--max-clients must be at least 1");
+#ifdef SIGPIPE
+  std::signal(SIGPIPE, SIG_IGN);  // belt and braces: asio sends with MSG_NOSIGNAL too
+#endif
+  Server server(predictor, options);
+  const std::string address = server.listen();
+  on_ready(address);
+  return server.run();
+}
+
+}  // namespace handretarget::app

@@ -1,0 +1,89 @@
+// Single-sample prediction latency (RELIABILITY.md S16): the Predictor's hot path and the
+// server's per-request work without sockets. Models are the published FCNN shape trained for
+// one epoch on synthetic data (latency does not depend on how well a model is trained).
+#include <map>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "handretarget/data/synthetic.h"
+#include "handretarget/serve/predictor.h"
+#include "handretarget/serve/protocol.h"
+#include "handretarget/train/config.h"
+#include "handretarget/train/trainer.h"
+
+namespace hr = handretarget;
+
+namespace {
+
+// The published FCNN (512-256-128-64), one epoch, cached per (context, fingers).
+const hr::Predictor& published_fcnn(int context, int fingers) {
+  static std::map<std::pair<int, int>, std::unique_ptr<hr::Predictor>> cache;
+  auto& slot = cache[{context, fingers}];
+  if (!slot) {
+    hr::SynthOptions so;
+    so.fingers = fingers;
+    so.rows = 400;
+    const hr::Recording rec = hr::synthesize(so);
+    const nlohmann::json cfg = {{"data", {{"context", context}}}, {"training", {{"epochs", 1}}}};
+    hr::TrainResult r = hr::train_model(hr::TrainConfig::from_json(cfg, "bench"), {rec}, {}, hr::TrainOptions{});
+    slot = std::make_unique<hr::Predictor>(std::move(r.model));
+  }
+  return *slot;
+}
+
+void BM_PredictorStream(benchmark::State& state) {
+  const hr::Predictor& p = published_fcnn(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  hr::Predictor::Stream s = p.make_stream();
+  std::vector<float> angles(static_cast<std::size_t>(p.n_angles()));
+  float in[4] = {0.2f, 0.4f, 0.6f, 0.8f};
+  for (auto _ : state) {
+    in[0] = in[0] < 0.9f ? in[0] + 0.001f : 0.1f;  // a changing input, as from a glove
+    s.predict(in, angles.data());
+    benchmark::DoNotOptimize(angles.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(p.summary());
+}
+BENCHMARK(BM_PredictorStream)->ArgNames({"context", "fingers"})->Args({1, 3})->Args({1, 5})->Args({3, 3});
+
+// Assemble, sanitise, predict and encode one 16-byte request: the server's work per request.
+void BM_ServerFrame(benchmark::State& state) {
+  const hr::Predictor& p = published_fcnn(1, 5);
+  hr::Predictor::Stream s = p.make_stream();
+  hr::FrameAssembler assembler;
+  hr::InputSanitizer sanitizer;
+  std::vector<float> angles(static_cast<std::size_t>(p.n_angles()));
+  std::vector<std::byte> reply(hr::reply_bytes(p.n_angles()));
+  std::byte req[hr::kRequestBytes];
+  hr::encode_request({0.2f, 0.4f, 0.6f, 0.8f}, req);
+  for (auto _ : state) {
+    assembler.feed(req);
+    hr::RequestInputs in;
+    while (assembler.next(in)) {
+      sanitizer.apply(in);
+      s.predict(in.data(), angles.data());
+      hr::encode_reply(angles, reply.data());
+    }
+    benchmark::DoNotOptimize(reply.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ServerFrame);
+
+void BM_PredictBatch(benchmark::State& state) {
+  const hr::Predictor& p = published_fcnn(1, 5);
+  const Eigen::MatrixXd inputs = (Eigen::MatrixXd::Random(state.range(0), 4).array() + 1.0) / 2.0;
+  for (auto _ : state) {
+    Eigen::MatrixXd out = p.predict_batch(inputs);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_PredictBatch)->Arg(1024);
+
+}  // namespace
+
+BENCHMARK_MAIN();
