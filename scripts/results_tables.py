@@ -1,0 +1,68 @@
+#!/usr/bin/env python3
+"""Prints the markdown tables of docs/results.md from the metrics JSON files that
+scripts/real_data_results.sh writes. Standard library only.
+    python3 scripts/results_tables.py build/results
+"""
+import json
+import os
+import sys
+
+
+def load(d, name):
+    p = os.path.join(d, name + ".json")
+    return json.load(open(p)) if os.path.exists(p) else None
+
+
+def fmt(v, nd=3):
+    return "n/a" if v is None else f"{v:.{nd}f}"
+
+
+def main_table(d):
+    rows = [("FCNN", "fcnn-validation", "validation (ours)"),
+            ("FCNN", "fcnn-published", "published (test set selects)"),
+            ("Transformer", "transformer-validation", "validation (ours)")]
+    print("| model | selection | test MSE (scaled) | MAE mean (deg) | MAE worst (deg) | SDK baseline MAE (deg) | best epoch | train rows | test rows | s/epoch |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for model, name, sel in rows:
+        m = load(d, name)
+        if m is None:
+            continue
+        print(f"| {model} | {sel} | {m['test_mse']:.4f} | {m['mae_deg']:.3f} | {m['mae_deg_worst']:.3f} | "
+              f"{m['baseline']['mae_deg']:.3f} | {m['best_epoch']} | {m['train_rows']} | {m['rows']} | {m['s_per_epoch']:.3f} |")
+    print()
+    ms = [(n, load(d, n)) for _, n, _ in rows]
+    ms = [(n, m) for n, m in ms if m is not None]
+    if not ms:
+        return
+    print("Per-angle MAE (degrees), test rows:\n")
+    print("| angle | " + " | ".join(n for n, _ in ms) + " | SDK baseline |")
+    print("|---|" + "---|" * (len(ms) + 1))
+    for i, e in enumerate(ms[0][1]["mae_deg_per_joint"]):
+        vals = [f"{m['mae_deg_per_joint'][i]['mae_deg']:.3f}" for _, m in ms]
+        base = ms[0][1]["baseline"]["mae_deg_per_joint"][i]["mae_deg"]
+        print(f"| {e['joint']} | " + " | ".join(vals) + f" | {base:.3f} |")
+    print()
+
+
+def context_table(d):
+    print("| model | split | context T | test MSE | MAE mean (deg) | MAE worst (deg) | smoothness pred / recorded (deg/frame) | best epoch | s/epoch |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for model in ("fcnn", "transformer"):
+        for split in ("random", "byfile"):
+            for t in (1, 4, 8):
+                m = load(d, f"ctx-{model}-{split}-T{t}")
+                if m is None:
+                    continue
+                sm = "n/a (random rows)" if split == "random" else \
+                    f"{m['smoothness_pred_deg']:.3f} / {m['smoothness_true_deg']:.3f}"
+                print(f"| {model} | {'by file' if split == 'byfile' else 'random'} | {t} | {m['test_mse']:.4f} | "
+                      f"{m['mae_deg']:.3f} | {m['mae_deg_worst']:.3f} | {sm} | {m['best_epoch']} | {m['s_per_epoch']:.3f} |")
+    print()
+
+
+if __name__ == "__main__":
+    d = sys.argv[1] if len(sys.argv) > 1 else "build/results"
+    print("### Published settings, random split\n")
+    main_table(d)
+    print("### Temporal context\n")
+    context_table(d)
