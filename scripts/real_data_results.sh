@@ -2,13 +2,15 @@
 # Reproduces the real-data figures of docs/results.md (issue: foundation, transformer/context):
 # the published FCNN and Transformer on hand_dataset_3_fingers.csv, random split, and the
 # temporal-context study (context 1, 4, 8; random and by-file splits).
-#   scripts/real_data_results.sh [OUT_DIR] [GROUP...]    groups: main context (default: both)
+#   scripts/real_data_results.sh [OUT_DIR] [GROUP...]    groups: main context anchor (default: all)
+# "anchor" repeats the PyTorch reference's set-up (../shared/anchors/README.md: published
+# protocol, 30 epochs, seeds 0-2) with ours and, when Debian's python3-torch is installed, with it.
 # Env: BIN (default build/apps/train), DATA (default ../shared/data/glove),
 #      EPOCHS_MAIN (300), EPOCHS_CONTEXT (60). Runs whose metrics exist are skipped (resumable).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-build/results}"; shift || true
-GROUPS_="${*:-main context}"
+GROUPS_="${*:-main context anchor}"
 BIN="${BIN:-build/apps/train}"
 DATA="${DATA:-../shared/data/glove}"
 EPOCHS_MAIN="${EPOCHS_MAIN:-300}"
@@ -42,7 +44,22 @@ for g in $GROUPS_; do
         done
       done
       ;;
-    *) echo "unknown group '$g' (main, context)" >&2; exit 2 ;;
+    anchor)
+      for model in fcnn transformer; do
+        for seed in 0 1 2; do
+          run "anchor-$model-s$seed" --config "configs/$model-published.json" --data "$MAIN" \
+              --epochs 30 --seed "$seed"
+          if [ -x /usr/bin/python3 ] && /usr/bin/python3 -c "import torch" 2>/dev/null &&
+             [ ! -f "$OUT/torch-$model-s$seed.json" ]; then
+            echo "== torch-$model-s$seed"
+            LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-pthread OPENBLAS_NUM_THREADS=1 \
+              /usr/bin/python3 ../shared/anchors/torch_reference.py --model "$model" --train "$MAIN" \
+              --epochs 30 --threads 2 --seed "$seed" --json "$OUT/torch-$model-s$seed.json" >/dev/null
+          fi
+        done
+      done
+      ;;
+    *) echo "unknown group '$g' (main, context, anchor)" >&2; exit 2 ;;
   esac
 done
 echo "metrics in $OUT/*.json"
