@@ -8,7 +8,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include "handretarget/data/encoding.h"
 #include "handretarget/data/synthetic.h"
+#include "handretarget/models/inference.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
 #include "handretarget/train/config.h"
@@ -83,6 +85,43 @@ void BM_PredictBatch(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_PredictBatch)->Arg(1024);
+
+// The model alone (what the "predict, one sample" rows time, as torch_latency.py's
+// model(x1)): the published architectures for 3 fingers (40 encoded outputs), random weights,
+// through compile_inference's plan (plan:1) or the generic graph-free forward (plan:0).
+std::unique_ptr<hr::Model> published_model(const char* type, int context) {
+  const auto enc = hr::make_encoding(hr::HandLayout::from_letters("TIM"), {{"name", "euler-sincos"}});
+  hr::ModelIo io;
+  io.context = context;
+  io.outputs = enc->n_encoded();
+  io.finger_sizes = enc->finger_sizes();
+  auto m = hr::make_model({{"type", type}}, io, 3);
+  m->eval();
+  return m;
+}
+
+void run_plan(benchmark::State& state, const char* type, int context) {
+  const auto model = published_model(type, context);
+  const auto plan = state.range(0) ? hr::compile_inference(*model) : hr::compile_generic_inference(*model);
+  auto ws = plan->make_workspace();
+  std::vector<float> x(static_cast<std::size_t>(plan->input_size()), 0.5f);
+  std::vector<float> y(static_cast<std::size_t>(plan->output_size()));
+  for (auto _ : state) {
+    x[0] = x[0] < 0.9f ? x[0] + 0.001f : 0.1f;
+    plan->run(x.data(), y.data(), *ws);
+    benchmark::DoNotOptimize(y.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_InferFcnn(benchmark::State& state) { run_plan(state, "fcnn", 1); }
+BENCHMARK(BM_InferFcnn)->ArgName("plan")->Arg(1)->Arg(0);
+
+void BM_InferTransformer(benchmark::State& state) {
+  run_plan(state, "transformer", static_cast<int>(state.range(1)));
+}
+BENCHMARK(BM_InferTransformer)->ArgNames({"plan", "context"})->Args({1, 1})->Args({1, 8})
+    ->Args({0, 1})->Args({0, 8});
 
 }  // namespace
 

@@ -7,6 +7,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "handretarget/data/encoding.h"
+#include "handretarget/models/model.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
 #include "serve/serve_test_util.h"
@@ -176,4 +178,28 @@ TEST_CASE("steady-state prediction performs no heap allocation", "[serve][predic
     }
   }
   if (!kCountsMalloc) WARN("malloc is not counted in this build (sanitizer or non-glibc): only operator new");
+}
+
+TEST_CASE("compile_inference's dedicated plans allocate nothing per call", "[serve][inference][alloc]") {
+  const auto enc = make_encoding(HandLayout::from_letters("TIM"), {{"name", "euler-sincos"}});
+  const char* type = GENERATE("fcnn", "transformer");
+  const int context = GENERATE(1, 4);
+  CAPTURE(type, context);
+  ModelIo io;
+  io.context = context;
+  io.outputs = enc->n_encoded();
+  io.finger_sizes = enc->finger_sizes();
+  auto model = make_model({{"type", type}}, io, 1);
+  model->eval();
+  const std::unique_ptr<InferencePlan> plan = compile_inference(*model);
+  auto ws = plan->make_workspace();
+  std::vector<float> x(static_cast<std::size_t>(plan->input_size()), 0.5f);
+  std::vector<float> y(static_cast<std::size_t>(plan->output_size()));
+  plan->run(x.data(), y.data(), *ws);
+  AllocationCounter counter;
+  for (int i = 0; i < 200; ++i) {
+    x[0] = 0.001f * static_cast<float>(i);
+    plan->run(x.data(), y.data(), *ws);
+  }
+  CHECK(counter.count() == 0);
 }

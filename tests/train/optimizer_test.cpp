@@ -2,7 +2,9 @@
 
 #include <cmath>
 
+#include "handretarget/core/ops/elementwise.h"
 #include "handretarget/core/ops/reduce.h"
+#include "handretarget/core/parallel.h"
 #include "handretarget/train/optimizer.h"
 
 using namespace handretarget;
@@ -62,4 +64,20 @@ TEST_CASE("ReduceLROnPlateau follows torch's patience, threshold and min_lr", "[
   CHECK(lr == 0.2f);  // clamped at min_lr
   for (int i = 0; i < 3; ++i) lr = s.step(0.6f, lr);
   CHECK(lr == 0.2f);
+}
+
+TEST_CASE("Adam: a step split over two threads is bit-identical to one thread", "[train][parallel]") {
+  const Matrix w0 = Matrix::Random(300, 70), g = Matrix::Random(300, 70);
+  auto run = [&](int threads) {
+    ScopedThreads scope(threads);
+    Tensor p(w0, true);
+    Adam adam({p}, AdamOptions{1e-2f, 0.9f, 0.999f, 1e-8f, 1e-3f});
+    for (int s = 0; s < 3; ++s) {
+      adam.zero_grad();
+      sum(mul(p, Tensor(g))).backward();
+      adam.step();
+    }
+    return Matrix(p.value());
+  };
+  CHECK(run(2) == run(1));
 }

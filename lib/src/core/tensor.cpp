@@ -1,6 +1,7 @@
 #include "handretarget/core/tensor.h"
 
-#include <unordered_set>
+#include <atomic>
+
 
 #include "handretarget/core/errors.h"
 
@@ -42,12 +43,28 @@ float Tensor::item() const {
 
 const Matrix& Tensor::grad() const {
   detail::Node& n = *node_;
-  if (n.grad.size() == 0) n.grad = Matrix::Zero(n.value.rows(), n.value.cols());
+  if (n.grad.size() == 0) {
+    n.grad = Matrix::Zero(n.value.rows(), n.value.cols());
+  } else if (n.grad_stale) {
+    n.grad.setZero();
+  }
+  n.grad_stale = false;
   return n.grad;
 }
 
+Matrix* Tensor::grad_for_write(bool* overwrite) const {
+  detail::Node& n = *node_;
+  if (!n.requires_grad) return nullptr;
+  *overwrite = n.grad_stale || n.grad.size() == 0;
+  if (n.grad.rows() != n.value.rows() || n.grad.cols() != n.value.cols()) {
+    n.grad.resize(n.value.rows(), n.value.cols());
+  }
+  n.grad_stale = false;
+  return &n.grad;
+}
+
 void Tensor::zero_grad() const {
-  if (node_->grad.size() != 0) node_->grad.setZero();
+  if (node_->grad.size() != 0) node_->grad_stale = true;
 }
 
 Tensor Tensor::detach() const { return Tensor(node_->value, false); }
@@ -68,6 +85,17 @@ Tensor Tensor::make_result(const char* op, Matrix value, Inputs inputs, Backward
   return Tensor(std::move(n));
 }
 
+Tensor Tensor::make_result(const char* op, Matrix value, Inputs inputs,
+                           BackwardWithOutputFn backward) {
+  Tensor t = make_result(op, std::move(value), std::move(inputs), BackwardFn());
+  detail::Node* n = t.node_.get();
+  if (n->requires_grad) {
+    // A raw pointer to the node itself: the closure lives inside the node, so no cycle.
+    n->backward = [n, fn = std::move(backward)](Inputs& in, const Matrix& g) { fn(in, n->value, g); };
+  }
+  return t;
+}
+
 void Tensor::backward() const {
   if (rows() != 1 || cols() != 1) {
     throw ShapeError("backward: tensor is " + shape().str() +
@@ -83,16 +111,19 @@ void Tensor::backward(const Matrix& seed) const {
   }
   if (!requires_grad()) return;
   // Iterative post-order DFS: deep graphs (long training chains) must not overflow the stack.
+  // Nodes are marked with a fresh visit number instead of being kept in a hash set.
+  static std::atomic<unsigned> visits{0};
+  const unsigned mark = visits.fetch_add(1, std::memory_order_relaxed) + 1;
   std::vector<detail::Node*> order;
-  std::unordered_set<detail::Node*> seen;
   std::vector<std::pair<detail::Node*, std::size_t>> stack;
   stack.emplace_back(node_.get(), 0);
-  seen.insert(node_.get());
+  node_->visit = mark;
   while (!stack.empty()) {
     auto& [n, next] = stack.back();
     if (next < n->inputs.size()) {
       detail::Node* child = n->inputs[next++].node_.get();
-      if (child != nullptr && child->backward && seen.insert(child).second) {
+      if (child != nullptr && child->backward && child->visit != mark) {
+        child->visit = mark;
         stack.emplace_back(child, 0);
       }
     } else {

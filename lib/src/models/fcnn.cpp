@@ -2,7 +2,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
-#include "handretarget/core/ops/elementwise.h"
+#include "handretarget/core/ops/matmul.h"
 #include "handretarget/models/io_json.h"
 
 namespace handretarget {
@@ -79,7 +79,8 @@ Tensor Fcnn::forward(const Tensor& x) {
   }
   Tensor h = x;
   for (Block& b : blocks_) {
-    h = leaky_relu(b.linear->forward(h), options_.leaky_slope);
+    // One fused op (product, bias, activation): a graph node and a pass fewer per layer.
+    h = linear_leaky_relu(h, b.linear->weight(), b.linear->bias(), options_.leaky_slope);
     if (b.norm) h = b.norm->forward(h);
     if (b.drop) h = b.drop->forward(h);
   }

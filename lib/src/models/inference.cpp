@@ -2,6 +2,7 @@
 
 #include <cstring>
 
+#include "inference_plans.h"
 
 namespace handretarget {
 
@@ -30,6 +31,12 @@ class GenericPlan : public InferencePlan {
 }  // namespace
 
 std::unique_ptr<InferencePlan> compile_inference(const Model& model) {
+  if (const auto* f = dynamic_cast<const Fcnn*>(&model)) return make_fcnn_plan(*f);
+  if (const auto* t = dynamic_cast<const HandTransformer*>(&model)) return make_transformer_plan(*t);
+  return std::make_unique<GenericPlan>(model);
+}
+
+std::unique_ptr<InferencePlan> compile_generic_inference(const Model& model) {
   return std::make_unique<GenericPlan>(model);
 }
 

@@ -38,6 +38,8 @@ MultiheadAttention::MultiheadAttention(const MultiheadAttentionOptions& options,
   bk_ = register_parameter("bk", Tensor::zeros(1, d));
   bv_ = register_parameter("bv", Tensor::zeros(1, d));
   out_proj_.bias().mutable_value().setZero();
+  // Allocated zero gradients: see forward() at T = 1.
+  for (const Tensor* t : {&wq_, &wk_, &bq_, &bk_}) t->grad();
   register_module("out_proj", out_proj_);
 }
 
@@ -46,11 +48,18 @@ Tensor MultiheadAttention::forward(const Tensor& x, Index batch, Index seq) {
     throw_shape_error("MultiheadAttention", "x", x.shape(), "wq", wq_.shape(),
                       "x.cols must equal d_model");
   }
+  const AttentionOptions ao{.dropout = options_.dropout, .training = is_training(), .rng = &rng_};
+  const Tensor v = linear(x, wv_, bv_);
+  if (seq == 1) {
+    // One key per query: the softmax weight is 1 whatever q and k are, so their projections
+    // cannot change the output and their gradients are exactly 0 (core/ops/attention.h). The
+    // parameters keep a (zero) gradient from the constructor, so Adam still applies weight
+    // decay to them, as torch does to those rows of in_proj_weight.
+    return out_proj_.forward(attention(v, v, v, batch, seq, options_.heads, ao));
+  }
   const Tensor q = linear(x, wq_, bq_);
   const Tensor k = linear(x, wk_, bk_);
-  const Tensor v = linear(x, wv_, bv_);
-  const Tensor o = attention(q, k, v, batch, seq, options_.heads,
-                             {.dropout = options_.dropout, .training = is_training(), .rng = &rng_});
+  const Tensor o = attention(q, k, v, batch, seq, options_.heads, ao);
   return out_proj_.forward(o);
 }
 

@@ -1,10 +1,17 @@
 #include "handretarget/train/optimizer.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/parallel.h"
 
 namespace handretarget {
+
+namespace {
+// Elements per pass: the decayed gradient of one chunk stays in registers/L1.
+constexpr Index kChunk = 256;
+}  // namespace
 
 Adam::Adam(std::vector<Tensor> params, const AdamOptions& options)
     : params_(std::move(params)), options_(options) {
@@ -26,16 +33,28 @@ void Adam::step() {
   for (std::size_t i = 0; i < params_.size(); ++i) {
     const Tensor& p = params_[i];
     if (!p.has_grad()) continue;
+    const Index n = p.shape().numel();
     float* w = p.mutable_value().data();
     const float* g = p.grad().data();
     float* m = m_[i].data();
     float* v = v_[i].data();
-    for (Index k = 0, n = p.shape().numel(); k < n; ++k) {
-      const float gk = g[k] + wd * w[k];
-      m[k] = b1 * m[k] + (1.0f - b1) * gk;
-      v[k] = b2 * v[k] + (1.0f - b2) * gk * gk;
-      w[k] -= step_size * m[k] / (std::sqrt(v[k]) * inv_sqrt_bc2 + eps);
-    }
+    // Vectorised over the whole parameter (Eigen arrays: SIMD sqrt and divide), the same
+    // per-element formula as the scalar loop it replaces; big parameters split over threads.
+    parallel_ranges(n, 1024, [&](long b, long e) {
+      const Index len = e - b;
+      Eigen::Map<Eigen::ArrayXf> wa(w + b, len), ma(m + b, len), va(v + b, len);
+      const Eigen::Map<const Eigen::ArrayXf> ga0(g + b, len);
+      for (Index k = 0; k < len; k += kChunk) {
+        const Index c = std::min(kChunk, len - k);
+        auto wk = wa.segment(k, c);
+        auto mk = ma.segment(k, c);
+        auto vk = va.segment(k, c);
+        const Eigen::Array<float, Eigen::Dynamic, 1, 0, kChunk, 1> gk = ga0.segment(k, c) + wd * wk;
+        mk = b1 * mk + (1.0f - b1) * gk;
+        vk = b2 * vk + (1.0f - b2) * gk * gk;
+        wk -= step_size * mk / (vk.sqrt() * inv_sqrt_bc2 + eps);
+      }
+    });
   }
 }
 

@@ -26,12 +26,20 @@ using Inputs = std::vector<Tensor>;
 // Receives the op's inputs and the gradient of the loss w.r.t. the op's output; adds into the
 // inputs' gradients with Tensor::accumulate_grad (which skips inputs that need none).
 using BackwardFn = std::function<void(Inputs& inputs, const Matrix& grad_out)>;
+// The same, also given the op's own output (for ops whose gradient is a function of it, such
+// as activations fused into a product), so the op need not save a copy.
+using BackwardWithOutputFn =
+    std::function<void(Inputs& inputs, const Matrix& output, const Matrix& grad_out)>;
 
 namespace detail {
 struct Node {
   Matrix value;
   Matrix grad;  // empty (0x0) until something accumulates into it
+  // zero_grad() marks the gradient stale instead of clearing it: the next accumulation then
+  // overwrites the buffer in place, which saves a pass over every parameter per step.
+  bool grad_stale = false;
   bool requires_grad = false;
+  unsigned visit = 0;  // backward()'s traversal mark
   const char* op = "leaf";
   Inputs inputs;
   BackwardFn backward;
@@ -72,10 +80,19 @@ class Tensor {
     if (!n.requires_grad) return;
     if (n.grad.size() == 0) {
       n.grad = g;
+    } else if (n.grad_stale) {
+      // g never refers to this node's own gradient (it comes from the op's output).
+      n.grad.noalias() = g;
     } else {
       n.grad.noalias() += g;
     }
+    n.grad_stale = false;
   }
+
+  // For ops that write a gradient in parts (one block per thread): the gradient buffer, sized
+  // to the value, and in *overwrite whether its old contents must be replaced (new or stale)
+  // rather than added to. The caller then writes every entry. Null when no gradient is needed.
+  Matrix* grad_for_write(bool* overwrite) const;
 
   // Reverse pass from this tensor. A [1,1] tensor is seeded with 1; otherwise pass the seed.
   // The graph is released afterwards (inputs and backward functions of interior nodes).
@@ -88,6 +105,8 @@ class Tensor {
   // Builds an op result: records inputs and backward only when grad mode is on and at least
   // one input requires a gradient.
   static Tensor make_result(const char* op, Matrix value, Inputs inputs, BackwardFn backward);
+  static Tensor make_result(const char* op, Matrix value, Inputs inputs,
+                            BackwardWithOutputFn backward);
 
   bool same_node(const Tensor& o) const { return node_ == o.node_; }
 

@@ -31,6 +31,11 @@ class InferencePlan {
 // The fastest plan available for model's architecture. Dedicated plans copy the weights and do
 // not refer to the model afterwards; architectures without one get a generic plan that runs
 // Model::forward without a graph (correct, but it allocates) and needs the model to outlive it.
+// Dedicated plans: the FCNN (eval BatchNorm folded into the next layer) and the Transformer
+// (attention shortcuts that are exact; see lib/src/models/inference_transformer.cpp).
 std::unique_ptr<InferencePlan> compile_inference(const Model& model);
+// The generic plan whatever the architecture: the reference the dedicated plans are tested
+// against, and the fallback. The model must outlive it.
+std::unique_ptr<InferencePlan> compile_generic_inference(const Model& model);
 
 }  // namespace handretarget

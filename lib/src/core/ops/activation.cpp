@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <unsupported/Eigen/SpecialFunctions>
+
 namespace handretarget {
 
 namespace {
@@ -11,14 +13,16 @@ constexpr float kInvSqrt2Pi = 0.39894228040143268f;
 
 // a:[n,m] -> [n,m]
 Tensor gelu(const Tensor& a) {
-  Matrix out = a.value().unaryExpr(
-      [](float x) { return 0.5f * x * (1.0f + std::erf(x * kInvSqrt2)); });
+  // Eigen's float erf is a vectorised rational approximation (a few ulp; the one TensorFlow
+  // and XLA use), ~10x faster than std::erf; the inference plans use the same one.
+  Matrix out = (0.5f * a.value().array() * (1.0f + (a.value().array() * kInvSqrt2).erf())).matrix();
   return Tensor::make_result("gelu", std::move(out), {a}, [](Inputs& in, const Matrix& g) {
     // d/dx x Phi(x) = Phi(x) + x phi(x); recomputed from the input instead of saving Phi.
-    Matrix d = in[0].value().unaryExpr([](float x) {
-      return 0.5f * (1.0f + std::erf(x * kInvSqrt2)) + x * kInvSqrt2Pi * std::exp(-0.5f * x * x);
-    });
-    in[0].accumulate_grad(d.cwiseProduct(g));
+    const Matrix& x = in[0].value();
+    in[0].accumulate_grad(((0.5f * (1.0f + (x.array() * kInvSqrt2).erf()) +
+                            x.array() * kInvSqrt2Pi * (-0.5f * x.array().square()).exp()) *
+                           g.array())
+                              .matrix());
   });
 }
 

@@ -6,8 +6,48 @@
 #include <string>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/ops/dropout.h"
 
 namespace handretarget {
+
+namespace {
+
+// T = 1: each query sees one key, so its softmax weight is exactly 1 and out = v (times the
+// weight's dropout multiplier). The softmax gradient over one key is exactly 0
+// (dS = P (dP - rowsum(dP P)) = dP - dP), so q and k get zero gradients: the same values the
+// general path computes, without B*H tiny products.
+Tensor attention_single_key(const Tensor& q, const Tensor& k, const Tensor& v, Index heads,
+                            const AttentionOptions& options) {
+  const Index rows = v.rows(), dh = v.cols() / heads;
+  std::shared_ptr<Matrix> mask;  // [B, H]: one weight per (sample, head)
+  Matrix out = v.value();
+  if (options.training && options.dropout > 0.0f) {
+    mask = std::make_shared<Matrix>(rows, heads);
+    dropout_mask(mask->data(), mask->size(), options.dropout, *options.rng);
+    for (Index h = 0; h < heads; ++h) {
+      out.middleCols(h * dh, dh).array().colwise() *= mask->col(h).array();
+    }
+  }
+  return Tensor::make_result(
+      "attention", std::move(out), {q, k, v}, [mask, heads, dh](Inputs& in, const Matrix& g) {
+        // Zero gradients for q and k, unless they are v itself (MultiheadAttention passes v
+        // for all three at T = 1, skipping the projections whose gradient would be 0).
+        for (int i = 0; i < 2; ++i) {
+          if (!in[i].same_node(in[2])) in[i].accumulate_grad(Matrix::Zero(g.rows(), g.cols()));
+        }
+        if (!mask) {
+          in[2].accumulate_grad(g);
+          return;
+        }
+        Matrix dv = g;
+        for (Index h = 0; h < heads; ++h) {
+          dv.middleCols(h * dh, dh).array().colwise() *= mask->col(h).array();
+        }
+        in[2].accumulate_grad(dv);
+      });
+}
+
+}  // namespace
 
 // q:[B*T,D] k:[B*T,D] v:[B*T,D] -> [B*T,D]
 Tensor attention(const Tensor& q, const Tensor& k, const Tensor& v, Index batch, Index seq,
@@ -34,15 +74,13 @@ Tensor attention(const Tensor& q, const Tensor& k, const Tensor& v, Index batch,
   const Index dh = q.cols() / heads;
   const float scale = 1.0f / std::sqrt(static_cast<float>(dh));
   const Index nblocks = batch * heads;
+  if (seq == 1) return attention_single_key(q, k, v, heads, options);
   // Attention weights of block (b, h) are rows (b*heads + h)*seq .. +seq of probs: [B*H*T, T].
   auto probs = std::make_shared<Matrix>(nblocks * seq, seq);
   std::shared_ptr<Matrix> mask;  // dropout multipliers (0 or 1/(1-p)) on the weights
   if (drop) {
     mask = std::make_shared<Matrix>(nblocks * seq, seq);
-    const float keep = 1.0f / (1.0f - options.dropout);
-    for (Index i = 0; i < mask->size(); ++i) {
-      mask->data()[i] = options.rng->uniform_float() < options.dropout ? 0.0f : keep;
-    }
+    dropout_mask(mask->data(), mask->size(), options.dropout, *options.rng);
   }
   Matrix out(q.rows(), q.cols());
   Matrix s(seq, seq);

@@ -1,5 +1,8 @@
 #include "handretarget/core/ops/matmul.h"
 
+#include "handretarget/core/ops/elementwise.h"
+#include "handretarget/core/parallel.h"
+
 namespace handretarget {
 
 // a:[n,k] b:[k,m] -> [n,m]
@@ -15,28 +18,102 @@ Tensor matmul(const Tensor& a, const Tensor& b) {
   });
 }
 
-// x:[n,in] w:[out,in] b:[1,out] -> [n,out]
-Tensor linear(const Tensor& x, const Tensor& w, const Tensor& b) {
+namespace {
+
+void check_linear(const char* op, const Tensor& x, const Tensor& w, const Tensor& b) {
   if (x.cols() != w.cols()) {
-    throw_shape_error("linear", "x", x.shape(), "weight", w.shape(),
+    throw_shape_error(op, "x", x.shape(), "weight", w.shape(),
                       "x.cols must equal weight.cols (weight is [out,in])");
   }
   if (b.defined() && (b.rows() != 1 || b.cols() != w.rows())) {
-    throw_shape_error("linear", "weight", w.shape(), "bias", b.shape(), "bias must be [1,out]");
+    throw_shape_error(op, "weight", w.shape(), "bias", b.shape(), "bias must be [1,out]");
   }
+}
+
+// Rows of a batch per part are kept a multiple of this, so blocks stay whole SIMD panels.
+constexpr long kRowAlign = 8;
+
+// out = act(x w^T + b), the product split by batch rows over the scope's threads. The bias and
+// the activation are applied to each block while it is still in cache.
+Matrix linear_forward(const Matrix& x, const Matrix& w, const Tensor& b, bool leaky, float slope) {
   Matrix out(x.rows(), w.rows());
-  out.noalias() = x.value() * w.value().transpose();
-  if (b.defined()) out.rowwise() += b.value().row(0);
+  parallel_ranges(x.rows(), kRowAlign, [&](long r0, long r1) {
+    auto o = out.middleRows(r0, r1 - r0);
+    o.noalias() = x.middleRows(r0, r1 - r0) * w.transpose();
+    if (b.defined()) o.rowwise() += b.value().row(0);
+    if (leaky) o.array() = (o.array() > 0.0f).select(o.array(), o.array() * slope);
+  });
+  return out;
+}
+
+// Gradients of y = x w^T + b for dy = g: dx = g w (split by rows of x), dw = g^T x and
+// db = colsum(g) (split by rows of w), each written in place into the parameter's buffer.
+void linear_backward(Inputs& in, const Matrix& g) {
+  const Tensor& x = in[0];
+  const Tensor& w = in[1];
+  if (x.requires_grad()) {
+    bool assign = false;
+    Matrix* dx = x.grad_for_write(&assign);
+    parallel_ranges(g.rows(), kRowAlign, [&](long r0, long r1) {
+      auto d = dx->middleRows(r0, r1 - r0);
+      if (assign) {
+        d.noalias() = g.middleRows(r0, r1 - r0) * w.value();
+      } else {
+        d.noalias() += g.middleRows(r0, r1 - r0) * w.value();
+      }
+    });
+  }
+  bool assign_w = false, assign_b = false;
+  Matrix* dw = w.requires_grad() ? w.grad_for_write(&assign_w) : nullptr;
+  Matrix* db = in.size() > 2 && in[2].requires_grad() ? in[2].grad_for_write(&assign_b) : nullptr;
+  if (dw == nullptr && db == nullptr) return;
+  parallel_ranges(g.cols(), kRowAlign, [&](long o0, long o1) {
+    const auto go = g.middleCols(o0, o1 - o0);
+    if (dw != nullptr) {
+      auto d = dw->middleRows(o0, o1 - o0);
+      if (assign_w) {
+        d.noalias() = go.transpose() * x.value();
+      } else {
+        d.noalias() += go.transpose() * x.value();
+      }
+    }
+    if (db != nullptr) {
+      auto d = db->middleCols(o0, o1 - o0);
+      if (assign_b) {
+        d = go.colwise().sum();
+      } else {
+        d += go.colwise().sum();
+      }
+    }
+  });
+}
+
+}  // namespace
+
+// x:[n,in] w:[out,in] b:[1,out] -> [n,out]
+Tensor linear(const Tensor& x, const Tensor& w, const Tensor& b) {
+  check_linear("linear", x, w, b);
   Inputs inputs{x, w};
   if (b.defined()) inputs.push_back(b);
-  return Tensor::make_result("linear", std::move(out), std::move(inputs),
-                             [](Inputs& in, const Matrix& g) {
-                               if (in[0].requires_grad()) in[0].accumulate_grad(g * in[1].value());
-                               if (in[1].requires_grad()) {
-                                 in[1].accumulate_grad(g.transpose() * in[0].value());
-                               }
-                               if (in.size() > 2) in[2].accumulate_grad(g.colwise().sum());
-                             });
+  return Tensor::make_result("linear", linear_forward(x.value(), w.value(), b, false, 0.0f),
+                             std::move(inputs), linear_backward);
+}
+
+// x:[n,in] w:[out,in] b:[1,out] -> [n,out]
+Tensor linear_leaky_relu(const Tensor& x, const Tensor& w, const Tensor& b, float slope) {
+  // With slope >= 0 the output's sign is the pre-activation's, so backward needs only the
+  // output; a negative slope (not a LeakyReLU anyone uses) takes the two-op path.
+  if (!(slope >= 0.0f)) return leaky_relu(linear(x, w, b), slope);
+  check_linear("linear_leaky_relu", x, w, b);
+  Inputs inputs{x, w};
+  if (b.defined()) inputs.push_back(b);
+  return Tensor::make_result(
+      "linear_leaky_relu", linear_forward(x.value(), w.value(), b, true, slope), std::move(inputs),
+      [slope](Inputs& in, const Matrix& out, const Matrix& g) {
+        Matrix dpre(g.rows(), g.cols());
+        dpre = (out.array() > 0.0f).select(g, g * slope);
+        linear_backward(in, dpre);
+      });
 }
 
 }  // namespace handretarget

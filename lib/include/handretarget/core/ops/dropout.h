@@ -7,6 +7,9 @@
 
 namespace handretarget {
 
+// Fills n multipliers: 0 with probability p, else 1/(1-p), one rng.uniform_float() per entry.
+void dropout_mask(float* mask, Index n, float p, Rng& rng);
+
 // x:[n,m] -> [n,m]; p in [0,1). The mask comes from rng, so a seeded rng gives the same mask.
 Tensor dropout(const Tensor& x, float p, bool training, Rng& rng);
 

@@ -1,0 +1,81 @@
+// Worker threads for the core's large ops (matrix products, optimiser updates), scoped.
+//
+// While a ScopedThreads(n) lives on a thread, ops called from that thread split their work into
+// n fixed parts and run them on n threads (the caller and n - 1 workers the guard owns). Each
+// part always covers the same rows, so results are deterministic for a given thread count.
+// Without a guard, or with n = 1, everything runs inline on the caller. Workers spin briefly
+// and then sleep, so an idle guard costs nothing.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace handretarget {
+
+class ScopedThreads {
+ public:
+  explicit ScopedThreads(int threads);  // threads < 1 counts as 1
+  ~ScopedThreads();
+  ScopedThreads(const ScopedThreads&) = delete;
+  ScopedThreads& operator=(const ScopedThreads&) = delete;
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  // Runs part(i) for i in [0, threads()); part 0 on the caller. Returns when all are done.
+  // Parts must not throw (a worker that throws ends the process).
+  template <typename F>
+  void run(F&& part) {
+    run_parts(&invoke<std::remove_reference_t<F>>, &part);
+  }
+
+ private:
+  template <typename F>
+  static void invoke(void* f, int i) {
+    (*static_cast<F*>(f))(i);
+  }
+  void run_parts(void (*fn)(void*, int), void* ctx);
+  void worker(int index);
+
+  ScopedThreads* previous_;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  void (*fn_)(void*, int) = nullptr;
+  void* ctx_ = nullptr;
+  std::atomic<unsigned> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stop_{false};
+};
+
+// Threads available to ops on this thread: the innermost live ScopedThreads' count, else 1.
+int current_threads();
+
+// Splits [0, n) into current_threads() contiguous ranges (sizes rounded to a multiple of
+// align) and runs body(begin, end) for each non-empty one in parallel; inline when single.
+template <typename F>
+void parallel_ranges(long n, long align, F&& body);
+
+namespace detail {
+ScopedThreads* current_scope();
+}
+
+template <typename F>
+void parallel_ranges(long n, long align, F&& body) {
+  ScopedThreads* scope = detail::current_scope();
+  const int parts = scope ? scope->threads() : 1;
+  if (parts == 1 || n < 2 * align) {
+    body(0L, n);
+    return;
+  }
+  long chunk = (n + parts - 1) / parts;
+  chunk = (chunk + align - 1) / align * align;
+  scope->run([&](int i) {
+    const long b = std::min(n, chunk * i), e = std::min(n, b + chunk);
+    if (b < e) body(b, e);
+  });
+}
+
+}  // namespace handretarget

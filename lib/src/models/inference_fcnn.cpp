@@ -1,0 +1,89 @@
+// The FCNN's inference plan: eval-mode BatchNorm folded into the next dense layer, Dropout gone,
+// bias and LeakyReLU applied in place, two preallocated ping-pong buffers per workspace.
+#include "inference_plans.h"
+
+#include <algorithm>
+#include <vector>
+
+#include "inference_kernels.h"
+
+namespace handretarget {
+
+namespace {
+
+using inference::Dense;
+
+class FcnnPlan : public InferencePlan {
+ public:
+  explicit FcnnPlan(const Fcnn& m) : in_(m.input_size()), slope_(m.options().leaky_slope) {
+    // Eval BatchNorm after block i's activation is a per-feature affine a*s + t, with
+    // s = gamma / sqrt(var + eps) and t = beta - mean * s. The next layer sees it as
+    // W (a*s + t) + b = (W diag(s)) a + (W t + b), so it folds into that layer's weights.
+    Eigen::VectorXf s, t;  // pending affine from the previous block (empty: none)
+    auto fold = [&](const Linear& lin) {
+      Dense d(lin.weight().value(), lin.bias().defined() ? lin.bias().value() : Matrix());
+      if (s.size() != 0) {
+        d.b.noalias() += d.w * t;
+        d.w = d.w * s.asDiagonal();
+        s.resize(0);
+        t.resize(0);
+      }
+      return d;
+    };
+    for (const Fcnn::Block& b : m.blocks()) {
+      layers_.push_back(fold(*b.linear));
+      if (b.norm) {
+        const BatchNorm1d& bn = *b.norm;
+        const Eigen::ArrayXf rstd =
+            (bn.running_var().row(0).transpose().array() + bn.options().eps).rsqrt();
+        s = (bn.weight().value().row(0).transpose().array() * rstd).matrix();
+        t = (bn.bias().value().row(0).transpose().array() -
+             bn.running_mean().row(0).transpose().array() * s.array())
+                .matrix();
+      }
+      width_ = std::max(width_, layers_.back().out());
+    }
+    layers_.push_back(fold(m.output_layer()));
+    out_ = layers_.back().out();
+    width_ = std::max(width_, out_);
+  }
+
+  Index input_size() const override { return in_; }
+  Index output_size() const override { return out_; }
+
+  struct Buffers : Workspace {
+    explicit Buffers(Index n) : a(n), b(n) {}
+    Eigen::VectorXf a, b;
+  };
+  std::unique_ptr<Workspace> make_workspace() const override {
+    return std::make_unique<Buffers>(width_);
+  }
+
+  void run(const float* x, float* y, Workspace& ws) const override {
+    auto& buf = static_cast<Buffers&>(ws);
+    const float* cur = x;
+    float* next = buf.a.data();
+    float* spare = buf.b.data();
+    const std::size_t hidden = layers_.size() - 1;
+    for (std::size_t i = 0; i < hidden; ++i) {
+      layers_[i].run(cur, next);
+      inference::leaky_relu_inplace(next, layers_[i].out(), slope_);
+      cur = next;
+      std::swap(next, spare);
+    }
+    layers_.back().run(cur, y);
+  }
+
+ private:
+  Index in_ = 0, out_ = 0, width_ = 0;
+  float slope_ = 0.01f;
+  std::vector<Dense> layers_;
+};
+
+}  // namespace
+
+std::unique_ptr<InferencePlan> make_fcnn_plan(const Fcnn& model) {
+  return std::make_unique<FcnnPlan>(model);
+}
+
+}  // namespace handretarget

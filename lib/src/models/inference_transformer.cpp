@@ -1,0 +1,208 @@
+// The Transformer's inference plan for one window of T frames.
+//
+// Exact shortcuts (the same function, fewer operations):
+// - T = 1: softmax over a single key is 1, so attention returns V and the query and key
+//   projections cannot change anything; out_proj(V x) folds into one dense layer
+//   W = Wo Wv, b = Wo bv + bo.
+// - T > 1: only the newest frame's output reaches the heads, so the last encoder layer computes
+//   its query, attention, feed-forward and norms for that row alone (keys and values for all).
+// Every buffer lives in the workspace, sized for T at construction.
+#include <cmath>
+#include <vector>
+
+#include "inference_kernels.h"
+#include "inference_plans.h"
+
+namespace handretarget {
+
+namespace {
+
+using inference::Dense;
+
+Dense dense_of(const Linear& l) {
+  return Dense(l.weight().value(), l.bias().defined() ? l.bias().value() : Matrix());
+}
+
+struct Norm {
+  Eigen::VectorXf gamma, beta;
+  float eps = 1e-5f;
+  Norm() = default;
+  explicit Norm(const LayerNorm& n)
+      : gamma(n.weight().value().row(0).transpose()),
+        beta(n.bias().value().row(0).transpose()),
+        eps(n.options().eps) {}
+  void run_rows(float* x, Index rows) const {
+    inference::layer_norm_rows(x, rows, gamma.size(), gamma, beta, eps);
+  }
+};
+
+struct Layer {
+  Dense q, k, v, o;  // T > 1
+  Dense vo;          // T = 1: out_proj after V, folded
+  Dense ff1, ff2;
+  Norm norm1, norm2;
+};
+
+class TransformerPlan : public InferencePlan {
+ public:
+  explicit TransformerPlan(const HandTransformer& m)
+      : frame_inputs_(m.io().frame_inputs),
+        seq_(m.io().context),
+        d_(m.options().d_model),
+        heads_(m.options().heads),
+        out_(m.output_size()),
+        embed1_(dense_of(m.embed().fc1)),
+        embed2_(dense_of(m.embed().fc2)),
+        embed_norm_(m.embed().norm),
+        positions_(m.positions()) {
+    for (const auto& l : m.layers()) {
+      Layer p;
+      const MultiheadAttention& a = l->self_attn();
+      const Matrix& wo = a.out_proj().weight().value();
+      if (seq_ == 1) {
+        const Matrix w = wo * a.wv().value();
+        const Matrix b = a.bv().value() * wo.transpose() + a.out_proj().bias().value();
+        p.vo = Dense(w, b);
+      } else {
+        p.q = Dense(a.wq().value(), a.bq().value());
+        p.k = Dense(a.wk().value(), a.bk().value());
+        p.v = Dense(a.wv().value(), a.bv().value());
+        p.o = dense_of(a.out_proj());
+      }
+      p.ff1 = dense_of(l->linear1());
+      p.ff2 = dense_of(l->linear2());
+      p.norm1 = Norm(l->norm1());
+      p.norm2 = Norm(l->norm2());
+      ff_ = std::max(ff_, p.ff1.out());
+      layers_.push_back(std::move(p));
+    }
+    // All heads' first layers read the same row: stack them into one [sum hidden, D] layer.
+    Index hidden = 0;
+    for (const auto& h : m.heads()) hidden += h->fc1.weight().rows();
+    Matrix w1(hidden, d_), b1(1, hidden);
+    Index at = 0;
+    for (const auto& h : m.heads()) {
+      const Index n = h->fc1.weight().rows();
+      w1.middleRows(at, n) = h->fc1.weight().value();
+      b1.middleCols(at, n) = h->fc1.bias().value();
+      head_rows_.push_back(at);
+      heads2_.push_back(dense_of(h->fc2));
+      at += n;
+    }
+    heads1_ = Dense(w1, b1);
+    for (const Dense& h : heads2_) concat_ += h.out();
+    if (m.synergy() != nullptr) synergy_ = dense_of(*m.synergy());
+  }
+
+  Index input_size() const override { return frame_inputs_ * seq_; }
+  Index output_size() const override { return out_; }
+
+  struct Buffers : Workspace {
+    Matrix x, h, q, k, v, att, ff, e;
+    Eigen::VectorXf p, head_hidden, concat;
+  };
+  std::unique_ptr<Workspace> make_workspace() const override {
+    auto b = std::make_unique<Buffers>();
+    b->x.resize(seq_, d_);
+    b->h.resize(seq_, d_);
+    b->q.resize(seq_, d_);
+    b->k.resize(seq_, d_);
+    b->v.resize(seq_, d_);
+    b->att.resize(seq_, d_);
+    b->ff.resize(seq_, std::max<Index>(ff_, 1));
+    b->e.resize(seq_, embed1_.out());
+    b->p.resize(seq_);
+    b->head_hidden.resize(heads1_.out());
+    b->concat.resize(concat_);
+    return b;
+  }
+
+  void run(const float* x, float* y, Workspace& ws) const override {
+    auto& b = static_cast<Buffers&>(ws);
+    const Index t_all = seq_;
+    // Embedding, per frame, then positions.
+    embed1_.run_rows(x, t_all, b.e.data());
+    inference::gelu_inplace(b.e.data(), b.e.size());
+    embed2_.run_rows(b.e.data(), t_all, b.x.data());
+    embed_norm_.run_rows(b.x.data(), t_all);
+    b.x += positions_;
+    Index rows = t_all;  // rows of b.x still needed
+    for (std::size_t li = 0; li < layers_.size(); ++li) {
+      const Layer& l = layers_[li];
+      const bool last = li + 1 == layers_.size();
+      // Output rows of this layer: all of them, or only the newest in the last layer.
+      const Index first = last ? rows - 1 : 0;
+      const Index n = rows - first;
+      float* xr = b.x.data() + first * d_;
+      if (seq_ == 1) {
+        l.vo.run(xr, b.att.data());
+      } else {
+        attention(l, b, rows, first);
+        l.o.run_rows(b.h.data(), n, b.att.data());
+      }
+      // h = norm1(x + a); x = norm2(h + ff2(gelu(ff1(h))))
+      b.h.topRows(n) = Eigen::Map<const Matrix>(xr, n, d_) + b.att.topRows(n);
+      l.norm1.run_rows(b.h.data(), n);
+      l.ff1.run_rows(b.h.data(), n, b.ff.data());
+      inference::gelu_inplace(b.ff.data(), n * l.ff1.out());
+      l.ff2.run_rows(b.ff.data(), n, b.att.data());
+      b.x.topRows(n) = b.h.topRows(n) + b.att.topRows(n);
+      l.norm2.run_rows(b.x.data(), n);
+      rows = n;
+    }
+    // b.x row rows-1 is the newest frame's encoding.
+    const float* top = b.x.data() + (rows - 1) * d_;
+    heads1_.run(top, b.head_hidden.data());
+    inference::gelu_inplace(b.head_hidden.data(), b.head_hidden.size());
+    float* cat = synergy_.out() > 0 ? b.concat.data() : y;
+    Index at = 0;
+    for (std::size_t f = 0; f < heads2_.size(); ++f) {
+      heads2_[f].run(b.head_hidden.data() + head_rows_[f], cat + at);
+      at += heads2_[f].out();
+    }
+    if (synergy_.out() > 0) synergy_.run(cat, y);
+  }
+
+ private:
+  // Multi-head attention of the rows first..rows-1 of b.x over keys 0..rows-1; writes the
+  // per-head outputs (before out_proj) to b.h rows 0..rows-first-1.
+  void attention(const Layer& l, Buffers& b, Index rows, Index first) const {
+    const Index n = rows - first;
+    l.k.run_rows(b.x.data(), rows, b.k.data());
+    l.v.run_rows(b.x.data(), rows, b.v.data());
+    l.q.run_rows(b.x.data() + first * d_, n, b.q.data());
+    const Index dh = d_ / heads_;
+    const float scale = 1.0f / std::sqrt(static_cast<float>(dh));
+    for (Index i = 0; i < n; ++i) {
+      for (Index hd = 0; hd < heads_; ++hd) {
+        const auto qi = b.q.row(i).segment(hd * dh, dh);
+        auto p = b.p.head(rows);
+        for (Index j = 0; j < rows; ++j) p(j) = qi.dot(b.k.row(j).segment(hd * dh, dh)) * scale;
+        p.array() = (p.array() - p.maxCoeff()).exp();
+        p /= p.sum();
+        auto o = b.h.row(i).segment(hd * dh, dh);
+        o.setZero();
+        for (Index j = 0; j < rows; ++j) o += p(j) * b.v.row(j).segment(hd * dh, dh);
+      }
+    }
+  }
+
+  Index frame_inputs_, seq_, d_, heads_, out_;
+  Index ff_ = 0, concat_ = 0;
+  Dense embed1_, embed2_;
+  Norm embed_norm_;
+  Matrix positions_;
+  std::vector<Layer> layers_;
+  Dense heads1_;
+  std::vector<Index> head_rows_;
+  std::vector<Dense> heads2_;
+  Dense synergy_;  // out() == 0: none
+};
+
+}  // namespace
+
+std::unique_ptr<InferencePlan> make_transformer_plan(const HandTransformer& model) {
+  return std::make_unique<TransformerPlan>(model);
+}
+
+}  // namespace handretarget
