@@ -26,14 +26,18 @@ void check_servable(const TrainedModel& m, const InferencePlan& plan) {
     throw ConfigError("Predictor: the model takes " + std::to_string(m.model->io().frame_inputs) +
                       " inputs per frame; the glove protocol has " + std::to_string(kGloveInputs));
   }
-  // TrainedModel::outputs_to_scaled is the identity today; a model whose outputs are synergy
-  // components (outputs != encoded targets) needs the inverse projection added here first.
-  if (m.model->output_size() != m.scaler.n_features() ||
-      m.scaler.n_features() != m.encoding->n_encoded()) {
+  // Models in synergy mode pca-output predict PCA components: the inverse PCA maps them to the
+  // scaler's columns first (TrainedModel::outputs_to_scaled).
+  const Index scaled_in = m.outputs_are_components() ? (m.pca ? m.pca->n_components() : -1) : m.scaler.n_features();
+  if (m.outputs_are_components() && (!m.pca || m.pca->n_features() != m.scaler.n_features())) {
+    throw ConfigError("Predictor: synergy mode pca-output needs a PCA over the " +
+                      std::to_string(m.scaler.n_features()) + " scaler columns");
+  }
+  if (m.model->output_size() != scaled_in || m.scaler.n_features() != m.encoding->n_encoded()) {
     throw ConfigError("Predictor: model outputs (" + std::to_string(m.model->output_size()) +
-                      "), scaler columns (" + std::to_string(m.scaler.n_features()) +
-                      ") and encoded targets (" + std::to_string(m.encoding->n_encoded()) +
-                      ") must agree");
+                      "), " + (m.outputs_are_components() ? "PCA components (" : "scaler columns (") +
+                      std::to_string(scaled_in) + ") and encoded targets (" +
+                      std::to_string(m.encoding->n_encoded()) + ") must agree");
   }
   if (plan.input_size() != in || plan.output_size() != m.model->output_size()) {
     throw ConfigError("Predictor: the inference plan maps " + std::to_string(plan.input_size()) +
@@ -76,7 +80,8 @@ Predictor::Stream::Stream(const Predictor& predictor)
     : core_(predictor.core_.get()),
       ws_(core_->plan->make_workspace()),
       window_(static_cast<std::size_t>(core_->frame_inputs * core_->context), 0.0f),
-      outputs_(static_cast<std::size_t>(core_->outputs), 0.0f) {}
+      outputs_(static_cast<std::size_t>(std::max<Index>(core_->outputs, core_->model.scaler.n_features())), 0.0f),
+      components_(core_->model.outputs_are_components() ? static_cast<std::size_t>(core_->outputs) : 0, 0.0f) {}
 
 Predictor::Stream::Stream(Stream&&) noexcept = default;
 Predictor::Stream& Predictor::Stream::operator=(Stream&&) noexcept = default;
@@ -110,8 +115,13 @@ void Predictor::Stream::predict(std::span<const float, 4> inputs, std::span<floa
 }
 
 void Predictor::Stream::predict_window(const float* window, float* angles_out) {
-  core_->plan->run(window, outputs_.data(), *ws_);
-  // outputs_to_scaled is the identity for models without a synergy head (checked at construction).
+  if (!components_.empty()) {
+    // pca-output: the plan yields k components; the inverse PCA fills the scaler's columns.
+    core_->plan->run(window, components_.data(), *ws_);
+    core_->model.pca->inverse_transform_row(components_.data(), outputs_.data());
+  } else {
+    core_->plan->run(window, outputs_.data(), *ws_);
+  }
   core_->model.scaler.inverse_transform_row(outputs_.data(), outputs_.data());
   core_->model.encoding->decode_row(outputs_.data(), angles_out);
 }

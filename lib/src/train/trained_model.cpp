@@ -11,6 +11,7 @@ namespace handretarget {
 
 namespace {
 constexpr Index kPredictBatch = 1024;
+constexpr const char* kAutoencoderPrefix = "autoencoder.";
 }  // namespace
 
 Matrix TrainedModel::predict_outputs(const Eigen::MatrixXd& inputs) const {
@@ -34,6 +35,7 @@ Matrix TrainedModel::predict_outputs(const Eigen::MatrixXd& inputs) const {
 }
 
 Eigen::MatrixXd TrainedModel::outputs_to_scaled(const Matrix& outputs) const {
+  if (outputs_are_components()) return pca->inverse_transform(outputs.cast<double>());
   return outputs.cast<double>();
 }
 
@@ -54,6 +56,8 @@ std::string TrainedModel::summary() const {
   s << model->kind() << ", " << layout.n_angles() << " angles (" << layout.letters() << "), "
     << encoding->name() << " " << encoding->n_encoded() << " targets, context " << context()
     << ", " << model->parameter_count() << " parameters";
+  if (synergy_mode == "pca-output") s << ", synergy pca-output (" << model->output_size() << " components)";
+  else if (synergy_mode != "none") s << ", trained with synergy " << synergy_mode;
   return s.str();
 }
 
@@ -68,6 +72,18 @@ std::string serialize_trained_model(const TrainedModel& m) {
   header["training"] = m.training;
   std::vector<NamedMatrix> tensors;
   for (auto& [name, value] : m.model->named_state()) tensors.push_back({name, *value});
+  if (m.synergy_mode != "none" || m.pca || m.autoencoder) {
+    nlohmann::json syn = {{"mode", m.synergy_mode}};
+    if (m.pca) syn["pca"] = m.pca->to_json();
+    if (m.autoencoder) {
+      syn["autoencoder"] = m.autoencoder->options().to_json();
+      // Prefixed so the names can never meet the regressor's (whose keys have no such root).
+      for (auto& [name, value] : m.autoencoder->named_state()) {
+        tensors.push_back({std::string(kAutoencoderPrefix) + name, *value});
+      }
+    }
+    header["synergy"] = syn;
+  }
   return serialize_model_file(std::move(header), tensors);
 }
 
@@ -98,6 +114,24 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
     m.scaler = StandardScaler::from_json(field("scaler"));
     part = "architecture";
     m.model = model_from_architecture(field("architecture"));
+    if (h.contains("synergy")) {
+      part = "synergy";
+      const nlohmann::json& syn = h.at("synergy");
+      m.synergy_mode = syn.at("mode").get<std::string>();
+      if (m.synergy_mode != "none" && m.synergy_mode != "pca-output" && m.synergy_mode != "pca-loss" &&
+          m.synergy_mode != "ae-latent") {
+        throw ParseError(name + ": header.synergy.mode \"" + m.synergy_mode +
+                         "\" is not one of none, pca-output, pca-loss, ae-latent");
+      }
+      if (syn.contains("pca")) m.pca = Pca::from_json(syn.at("pca"), "pca");
+      if (syn.contains("autoencoder")) {
+        m.autoencoder = std::make_unique<Autoencoder>(
+            AutoencoderOptions::from_json(syn.at("autoencoder"), "autoencoder"), 0);
+      }
+      if (m.synergy_mode == "pca-output" && !m.pca) {
+        throw ParseError(name + ": header.synergy: mode pca-output needs a 'pca' record");
+      }
+    }
   } catch (const ParseError&) {
     throw;
   } catch (const std::exception& e) {
@@ -109,12 +143,26 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
     throw ParseError(name + ": scaler has " + std::to_string(m.scaler.n_features()) +
                      " columns, the encoding has " + std::to_string(m.encoding->n_encoded()));
   }
-  if (m.model->output_size() != m.encoding->n_encoded()) {
-    throw ParseError(name + ": the model has " + std::to_string(m.model->output_size()) +
-                     " outputs, the encoding expects " + std::to_string(m.encoding->n_encoded()));
+  if (m.pca && m.pca->n_features() != m.encoding->n_encoded()) {
+    throw ParseError(name + ": header.synergy.pca has " + std::to_string(m.pca->n_features()) +
+                     " features, the encoding has " + std::to_string(m.encoding->n_encoded()));
+  }
+  if (m.autoencoder && m.autoencoder->options().in != m.encoding->n_encoded()) {
+    throw ParseError(name + ": header.synergy.autoencoder takes " + std::to_string(m.autoencoder->options().in) +
+                     " inputs, the encoding has " + std::to_string(m.encoding->n_encoded()));
+  }
+  const Index expected_outputs = m.outputs_are_components() ? m.pca->n_components() : m.encoding->n_encoded();
+  if (m.model->output_size() != expected_outputs) {
+    throw ParseError(name + ": the model has " + std::to_string(m.model->output_size()) + " outputs, " +
+                     (m.outputs_are_components() ? "the PCA (synergy mode pca-output) has "
+                                                 : "the encoding expects ") +
+                     std::to_string(expected_outputs));
   }
   // Every state entry must be present exactly once with its shape; nothing extra.
   auto state = m.model->named_state();
+  if (m.autoencoder) {
+    for (auto& [key, ptr] : m.autoencoder->named_state()) state.emplace_back(kAutoencoderPrefix + key, ptr);
+  }
   std::set<std::string> expected;
   for (auto& [key, ptr] : state) expected.insert(key);
   std::set<std::string> seen;
@@ -125,7 +173,10 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
     }
     if (!seen.insert(t.name).second) throw ParseError(name + ": tensor '" + t.name + "' appears twice");
   }
-  for (auto& [key, ptr] : state) {
+  for (auto& entry : state) {
+    // Not a structured binding: clang before 16 cannot capture one in a lambda (P1091).
+    const std::string& key = entry.first;
+    auto& ptr = entry.second;
     auto it = std::find_if(file.tensors.begin(), file.tensors.end(),
                            [&](const NamedMatrix& t) { return t.name == key; });
     if (it == file.tensors.end()) throw ParseError(name + ": missing tensor '" + key + "'");
@@ -137,6 +188,10 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
     *ptr = std::move(it->value);
   }
   m.model->eval();
+  if (m.autoencoder) {
+    m.autoencoder->eval();
+    m.autoencoder->set_frozen(true);
+  }
   return m;
 }
 

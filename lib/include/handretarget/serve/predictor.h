@@ -74,6 +74,7 @@ class Predictor {
     std::unique_ptr<Workspace> ws_;
     std::vector<float> window_;   // [context * 4], oldest first
     std::vector<float> outputs_;  // [model outputs], then scaled in place
+    std::vector<float> components_;  // [k] PCA components (synergy mode pca-output only)
     long frames_ = 0;
   };
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -14,6 +15,8 @@
 #include "handretarget/data/hand_layout.h"
 #include "handretarget/data/scaler.h"
 #include "handretarget/models/model.h"
+#include "handretarget/synergy/autoencoder.h"
+#include "handretarget/synergy/pca.h"
 
 namespace handretarget {
 
@@ -22,15 +25,24 @@ struct TrainedModel {
   std::unique_ptr<TargetEncoding> encoding;
   StandardScaler scaler;  // on the encoded targets
   std::unique_ptr<Model> model;
+  // Synergies (train/synergy_config.h): "none", "pca-output" (the model predicts the first k PCA
+  // components of the scaled targets; outputs_to_scaled applies the inverse PCA), "pca-loss" or
+  // "ae-latent" (training-only: the model predicts scaled targets). The PCA is kept for
+  // pca-output and pca-loss, the frozen autoencoder for ae-latent; both are saved in the file.
+  std::string synergy_mode = "none";
+  std::optional<Pca> pca;
+  std::unique_ptr<Autoencoder> autoencoder;
   // {"zscore_threshold": t, "filter": bool, "context": T} as used in training.
   nlohmann::json preprocessing = nlohmann::json::object();
   // Config, data files and hashes, figures, seed, build: for people, not for prediction.
   nlohmann::json training = nlohmann::json::object();
 
   int context() const { return model->io().context; }
+  bool outputs_are_components() const { return synergy_mode == "pca-output"; }
   // inputs:[N, 4*context] -> raw model outputs [N, outputs], eval mode, no graph, batched.
   Matrix predict_outputs(const Eigen::MatrixXd& inputs) const;
-  // Model outputs -> encoded targets in the scaler's (standardised) space.
+  // Model outputs -> encoded targets in the scaler's (standardised) space: the identity, or the
+  // inverse PCA in mode pca-output.
   Eigen::MatrixXd outputs_to_scaled(const Matrix& outputs) const;
   // Scaled encoded targets -> angles [N, n_angles], degrees in (-180, 180].
   Eigen::MatrixXd scaled_to_angles(const Eigen::MatrixXd& scaled) const;

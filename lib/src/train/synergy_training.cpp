@@ -1,0 +1,190 @@
+#include "handretarget/train/synergy_training.h"
+
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "handretarget/core/errors.h"
+#include "handretarget/core/ops/elementwise.h"
+#include "handretarget/core/ops/reduce.h"
+#include "handretarget/core/random.h"
+#include "handretarget/train/optimizer.h"
+
+namespace handretarget {
+
+namespace {
+
+double mean_reconstruction_loss(const Autoencoder& ae, const Matrix& x) {
+  if (x.rows() == 0) return 0.0;
+  NoGradGuard no_grad;
+  constexpr Index kBatch = 2048;
+  double sum = 0.0;
+  for (Index s = 0; s < x.rows(); s += kBatch) {
+    const Index n = std::min(kBatch, x.rows() - s);
+    const Matrix xb = x.middleRows(s, n);
+    const Matrix r = ae.forward(Tensor(xb)).value();
+    sum += (r - xb).cast<double>().array().square().sum();
+  }
+  return sum / double(x.size());
+}
+
+}  // namespace
+
+AutoencoderTrainResult train_autoencoder(Autoencoder& ae, const Matrix& train, const Matrix& val,
+                                         const SynergyConfig& config) {
+  if (train.cols() != ae.options().in) {
+    throw ShapeError("train_autoencoder: data is " + Shape{train.rows(), train.cols()}.str() +
+                     ", the autoencoder takes " + std::to_string(ae.options().in) + " columns");
+  }
+  if (train.rows() < 2) throw ConfigError("synergy.autoencoder: needs at least 2 training rows");
+  ae.set_frozen(false);
+  ae.train();
+  Adam adam(ae.parameters(), {config.ae_lr, 0.9f, 0.999f, 1e-8f, config.ae_weight_decay});
+  Rng rng(config.ae_seed ^ 0xae5eedULL);
+  std::vector<Index> order(static_cast<std::size_t>(train.rows()));
+  std::iota(order.begin(), order.end(), Index{0});
+  auto state = ae.named_state();
+  std::vector<Matrix> best;
+  double best_loss = std::numeric_limits<double>::infinity();
+  AutoencoderTrainResult result;
+  const Index bs = config.ae_batch_size;
+  Matrix xb;
+  for (int epoch = 1; epoch <= config.ae_epochs; ++epoch) {
+    for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[static_cast<std::size_t>(rng.below(i))]);
+    double sum = 0.0;
+    Index seen = 0;
+    for (Index s = 0; s < train.rows(); s += bs) {
+      const Index b = std::min(bs, train.rows() - s);
+      xb.resize(b, train.cols());
+      for (Index i = 0; i < b; ++i) xb.row(i) = train.row(order[static_cast<std::size_t>(s + i)]);
+      adam.zero_grad();
+      const Tensor x(xb);
+      Tensor loss = mse(ae.forward(x), x);
+      const float lv = loss.item();
+      if (!std::isfinite(lv)) {
+        throw TrainingError("synergy.autoencoder: epoch " + std::to_string(epoch) +
+                            ": the reconstruction loss is not finite; try a lower synergy.autoencoder.lr");
+      }
+      loss.backward();
+      adam.step();
+      sum += double(lv) * double(b);
+      seen += b;
+    }
+    result.train_loss.push_back(sum / double(seen));
+    const double sel = val.rows() > 0 ? mean_reconstruction_loss(ae, val) : result.train_loss.back();
+    if (val.rows() > 0) result.val_loss.push_back(sel);
+    if (sel < best_loss) {
+      best_loss = sel;
+      result.best_epoch = epoch;
+      best.clear();
+      for (auto& [name, v] : state) best.push_back(*v);
+    }
+  }
+  for (std::size_t i = 0; i < state.size(); ++i) *state[i].second = best[i];
+  ae.eval();
+  ae.set_frozen(true);
+  return result;
+}
+
+SynergyObjective::SynergyObjective(const SynergyConfig& config, TrainedModel& m, const Eigen::MatrixXd& y_train,
+                                   const Eigen::MatrixXd& y_val)
+    : config_(config), mode_(config.mode) {
+  const int d = static_cast<int>(y_train.cols());
+  m.synergy_mode = mode_;
+  m.pca.reset();
+  m.autoencoder.reset();
+  if (config.uses_pca()) {
+    PcaSelection sel;
+    if (config.components > 0) {
+      sel.n_components = config.resolve_components(d);
+    } else {
+      sel.variance_fraction = config.variance;
+    }
+    Pca p;
+    p.fit(y_train, sel);
+    pca_ = p;
+    projection_.emplace(p);
+    m.pca = p;
+  } else if (mode_ == "ae-latent") {
+    latent_ = config.resolve_latent(d);
+    AutoencoderOptions o;
+    o.in = d;
+    o.hidden = config.ae_hidden;
+    o.latent = latent_;
+    m.autoencoder = std::make_unique<Autoencoder>(o, config.ae_seed);
+    ae_result_ = train_autoencoder(*m.autoencoder, y_train.cast<float>(), y_val.cast<float>(), config);
+    ae_ = m.autoencoder.get();
+  }
+  if (config.constraint) {
+    const Eigen::MatrixXd t = targets(y_train);
+    lo_ = t.colwise().minCoeff().cast<float>();
+    hi_ = t.colwise().maxCoeff().cast<float>();
+  }
+}
+
+Index SynergyObjective::model_outputs(Index n_encoded) const {
+  return mode_ == "pca-output" ? pca_->n_components() : n_encoded;
+}
+
+nlohmann::json SynergyObjective::model_options(const nlohmann::json& model) const {
+  nlohmann::json o = model;
+  if (mode_ == "pca-output" && o.value("type", std::string("fcnn")) == "transformer") {
+    const Index k = pca_->n_components();
+    if (o.contains("synergy_outputs") && o["synergy_outputs"].is_number_integer() &&
+        o["synergy_outputs"].get<Index>() != 0 && o["synergy_outputs"].get<Index>() != k) {
+      throw ConfigError("model.synergy_outputs is " + o["synergy_outputs"].dump() + " but synergy mode pca-output has " +
+                        std::to_string(k) + " components; leave it out (it is set from synergy.components)");
+    }
+    o["synergy_outputs"] = k;
+  }
+  return o;
+}
+
+Eigen::MatrixXd SynergyObjective::targets(const Eigen::MatrixXd& scaled) const {
+  return mode_ == "pca-output" ? pca_->transform(scaled) : scaled;
+}
+
+Tensor SynergyObjective::loss(const Tensor& pred, const Tensor& target, const BaseLoss& base) const {
+  Tensor main;
+  if (mode_ == "pca-output") {
+    main = mse(pred, target);
+  } else if (mode_ == "pca-loss") {
+    main = pca_space_mse(pred, target, *projection_);
+  } else if (mode_ == "ae-latent") {
+    Tensor target_latent;
+    {
+      NoGradGuard no_grad;
+      target_latent = ae_->encode(target).detach();
+    }
+    main = latent_mse(pred, target_latent, *ae_);
+  } else {
+    main = base(pred, target);
+  }
+  if (config_.alpha != 1.0) main = scale(main, static_cast<float>(config_.alpha));
+  if (!config_.constraint) return main;
+  return add(main, scale(range_constraint_loss(pred, lo_, hi_), static_cast<float>(config_.beta)));
+}
+
+nlohmann::json SynergyObjective::report() const {
+  nlohmann::json j = {{"mode", mode_}, {"constraint", config_.constraint}, {"alpha", config_.alpha},
+                      {"beta", config_.beta}};
+  if (pca_) {
+    j["components"] = pca_->n_components();
+    j["explained_variance_ratio_kept"] = pca_->explained_variance_ratio().sum();
+    const Eigen::VectorXd& r = pca_->full_variance_ratio();
+    j["full_variance_ratio"] = std::vector<double>(r.data(), r.data() + r.size());
+    for (double f : {0.90, 0.95, 0.98, 0.99}) {
+      j["components_for_" + std::to_string(int(std::lround(f * 100)))] = pca_->components_for_fraction(f);
+    }
+  }
+  if (ae_) {
+    j["latent"] = latent_;
+    j["autoencoder_epochs"] = ae_result_.train_loss.size();
+    j["autoencoder_best_epoch"] = ae_result_.best_epoch;
+    j["autoencoder_train_loss"] = ae_result_.train_loss;
+    j["autoencoder_val_loss"] = ae_result_.val_loss;
+  }
+  return j;
+}
+
+}  // namespace handretarget
