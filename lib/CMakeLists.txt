@@ -17,3 +17,25 @@ target_link_libraries(handretarget
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE $<BUILD_INTERFACE:handretarget_warnings> $<BUILD_INTERFACE:handretarget_tuning>)
 set_target_properties(handretarget PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Packaging: `cmake --install` puts the headers, the library and a CMake package under the
+# prefix, so that find_package(handretarget CONFIG) + handretarget::handretarget work
+# (docs/prediction.md; tests/package builds docs/examples/consumer against a fresh install).
+include(CMakePackageConfigHelpers)
+set(HANDRETARGET_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/handretarget)
+install(TARGETS handretarget EXPORT handretargetTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/handretarget DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT handretargetTargets NAMESPACE handretarget:: DESTINATION ${HANDRETARGET_CMAKE_DIR})
+configure_package_config_file(cmake/handretargetConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/handretargetConfig.cmake
+  INSTALL_DESTINATION ${HANDRETARGET_CMAKE_DIR})
+# 0.x: a minor release may break the API, so only the same major.minor is compatible.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/handretargetConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/handretargetConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/handretargetConfigVersion.cmake
+        DESTINATION ${HANDRETARGET_CMAKE_DIR})

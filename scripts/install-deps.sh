@@ -6,6 +6,6 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
-  build-essential cmake ninja-build clang \
+  build-essential cmake ninja-build clang libclang-rt-14-dev \
   libeigen3-dev nlohmann-json3-dev libfccp-dev catch2 libbenchmark-dev libasio-dev \
-  mono-mcs >/dev/null
+  mono-mcs mono-runtime >/dev/null

@@ -68,7 +68,9 @@ class Server {
   Server(const Predictor& predictor, const ServerOptions& options)
       : predictor_(predictor),
         options_(options),
-        io_(ASIO_CONCURRENCY_HINT_UNSAFE_IO),
+        // One thread, no async resolve, one signal_set: asio may drop all its locking, so the
+        // request path takes no lock at all (asio's concurrency_hint.hpp lists the conditions).
+        io_(ASIO_CONCURRENCY_HINT_UNSAFE),
         acceptor_(io_),
         signals_(io_, SIGINT, SIGTERM),
         sweep_(io_),

@@ -207,7 +207,7 @@ TEST_CASE("S4: a client that never reads is bounded and closed, others keep low 
   const std::vector<double> rtt = timed_round_trips(other.client, 300);
   CHECK(rtt.size() == 300);
   INFO("bystander p99 " << p99(rtt) << " us while the hog is stalled");
-  CHECK(p99(rtt) < 20000.0);  // loose for a loaded CI box; typically tens of microseconds
+  CHECK(p99(rtt) < 100000.0);  // a stall gate for a loaded CI box (a blocked server takes >= 1 s); typically tens of us
   const long rss_after = s.rss_kib();
   CHECK(rss_after - rss_before < 16 * 1024);
   // The send timeout (1 s) closes the hog; its descriptor goes away.
@@ -333,7 +333,10 @@ TEST_CASE("S10: 64 concurrent clients each get their own correct replies", "[ser
   for (const auto& r : rtts) all.insert(all.end(), r.begin(), r.end());
   std::sort(all.begin(), all.end());
   INFO("64-client loopback p99 " << p99(all) << " us");
-  CHECK(p99(all) < 50000.0);  // loose bound under CI load; docs/performance-serving.md has figures
+  // A stall gate, not a latency figure (docs/prediction.md has those): 64 client threads share two
+  // CI cores with the rest of ctest, which measured 85 ms p99 at load average 13. A server that
+  // blocked on one client would take seconds (the shared server's send timeout is 1 s).
+  CHECK(p99(all) < 250000.0);
   CHECK(other.ok());
 }
 

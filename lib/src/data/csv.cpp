@@ -233,8 +233,8 @@ Header parse_header(const std::string& name, long line, std::string_view text,
     std::string msg = at + "column '" + kInputColumns[k] + "': missing; " + kFourInputs;
     if (k == 3) {
       msg += "; old logs (3 inputs, e.g. hand_dataset_2_no_abduction.csv) lack ThumbAbduction: "
-             "re-record with the newer logger, or set CsvOptions::allow_missing_abduction to fill "
-             "it with a constant";
+             "re-record with the newer logger, or fill it with a constant (handretarget-train "
+             "--missing-abduction 0.5, or CsvOptions::allow_missing_abduction)";
     }
     throw ParseError(msg);
   }

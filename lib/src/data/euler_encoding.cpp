@@ -41,8 +41,9 @@ void check_layout(const char* name, const HandLayout& layout) {
 
 void reject_unknown_keys(const nlohmann::json& spec, const char* name,
                          std::initializer_list<const char*> allowed) {
-  for (const auto& [key, value] : spec.items()) {
-    (void)value;
+  for (const auto& item : spec.items()) {
+    // Not a structured binding: clang before 16 cannot capture one in a lambda (P1091).
+    const std::string& key = item.key();
     if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; }) ==
         allowed.end()) {
       throw ConfigError(std::string("encoding '") + name + "': unknown key '" + key + "'");

@@ -105,6 +105,9 @@ ParsedModelFile parse_model_file(std::string_view bytes, const std::string& name
     out.header = nlohmann::json::parse(bytes.substr(kPrefix, header_len));
   } catch (const nlohmann::json::parse_error& e) {
     fail(name, "header is not valid JSON (at header byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. out_of_range 406, a number too large for a double (found by tests/fuzz).
+    fail(name, std::string("header is not usable JSON: ") + e.what());
   }
   if (!out.header.is_object()) fail(name, "header: expected a JSON object");
   const std::string_view data = bytes.substr(kPrefix + header_len);
