@@ -142,11 +142,12 @@ TEST_CASE("real recordings: a short FCNN run beats the SDK baseline and a justif
   }
   const Recording rec = load_recording(file.string());
   TrainConfig c = TrainConfig::from_file((fs::path(HANDRETARGET_SOURCE_DIR) / "configs/fcnn.json").string());
-  c.epochs = 6;
+  c.epochs = 20;
   const TrainResult r = train_model(c, {rec}, {}, {});
-  // Bound: the PyTorch reference reaches 1.96 deg mean MAE after 30 epochs on this split and the
-  // SDK blend baseline sits near 6 deg; after 6 epochs a correct pipeline is well under 4 deg
-  // (measured ~2.5-3 deg here), while a broken encoding/scaler/decoder gives > 10 deg.
+  // Bound: after 20 epochs this pipeline measured 2.48-2.84 deg mean MAE over training seeds
+  // 0-2 (6 epochs scattered 3.7-4.2 deg, too close to any useful bound); the PyTorch reference
+  // reaches 1.96 deg after 30. The SDK blend baseline sits at 11.3 deg, and a broken encoding,
+  // scaler or decoder gives > 10 deg, so 4 deg separates them with room for seed noise.
   CHECK(r.metrics["mae_deg"].get<double>() < 4.0);
   CHECK(r.metrics["mae_deg"].get<double>() < r.metrics["baseline"]["mae_deg"].get<double>());
 }

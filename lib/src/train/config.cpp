@@ -3,6 +3,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/train/atomic_file.h"
+#include "handretarget/train/losses.h"
 
 namespace handretarget {
 
@@ -28,7 +29,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
     c.context = d.get<int>("context", c.context);
     c.filter = d.get<bool>("filter", c.filter);
     c.zscore_threshold = d.get<double>("zscore_threshold", c.zscore_threshold);
-    c.filter_test = d.get<bool>("filter_test", c.filter_test);
+    c.filter_test = d.get_choice("filter_test", c.filter_test, {"auto", "always", "never"});
     c.input_tolerance = d.get<double>("input_tolerance", c.input_tolerance);
     d.finish();
     if (c.context < 1 || c.context > 256) d.fail("context", "must be in 1..256");
@@ -72,8 +73,9 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
       if (!(c.plateau.factor > 0 && c.plateau.factor < 1)) p.fail("factor", "must be in (0, 1)");
     }
     c.seed = t.get<std::uint64_t>("seed", c.seed);
-    c.loss = t.get_choice("loss", c.loss, {"weighted_mse", "mse"});
+    c.loss = t.get_choice("loss", c.loss, {"weighted_mse", "mse", "geodesic", "mse+geodesic"});
     c.sin_weight = t.get<double>("sin_weight", c.sin_weight);
+    c.geodesic_weight = t.get<double>("geodesic_weight", c.geodesic_weight);
     c.threads = t.get<int>("threads", c.threads);
     t.finish();
     if (c.epochs < 1) t.fail("epochs", "must be >= 1");
@@ -81,6 +83,24 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
     if (!(c.adam.lr > 0)) t.fail("lr", "must be positive");
     if (c.adam.weight_decay < 0) t.fail("weight_decay", "must be >= 0");
     if (c.threads < 1) t.fail("threads", "must be >= 1");
+    if (!(c.geodesic_weight >= 0)) t.fail("geodesic_weight", "must be >= 0");
+    const auto name = c.encoding.find("name");
+    const std::string enc = name == c.encoding.end() ? "euler-sincos"
+                            : name->is_string()      ? name->get<std::string>()
+                                                     : name->dump();
+    if (loss_uses_geodesic(c.loss) && !encoding_has_geodesic_loss(enc)) {
+      // No differentiable Euler -> rotation path: docs/rotations.md says why.
+      t.fail("loss", "\"" + c.loss + "\" needs a rotation-valued encoding (encoding.name \"rot6d\" or \"quat\"), "
+             "but encoding.name is \"" + enc + "\"");
+    }
+  }
+  {
+    JsonReader s = r.child("synergy");
+    c.synergy = SynergyConfig::from_reader(s);
+    if (c.synergy.mode == "pca-output" && c.loss != "mse" && c.loss != "weighted_mse") {
+      s.fail("mode", "\"pca-output\" trains the predicted components with MSE; training.loss \"" + c.loss +
+             "\" does not apply (use mse or weighted_mse)");
+    }
   }
   r.finish();
   return c;
@@ -93,6 +113,8 @@ TrainConfig TrainConfig::from_file(const std::string& path) {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw ConfigError(path + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
+    throw ConfigError(path + ": not usable JSON: " + e.what());
   }
   return from_json(j, path);
 }
@@ -129,7 +151,9 @@ nlohmann::json TrainConfig::to_json() const {
             {"seed", seed},
             {"loss", loss},
             {"sin_weight", sin_weight},
-            {"threads", threads}}}};
+            {"geodesic_weight", geodesic_weight},
+            {"threads", threads}}},
+          {"synergy", synergy.to_json()}};
 }
 
 }  // namespace handretarget

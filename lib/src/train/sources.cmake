@@ -8,6 +8,10 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/sha256.cpp
   ${CMAKE_CURRENT_LIST_DIR}/model_file.cpp
   ${CMAKE_CURRENT_LIST_DIR}/trained_model.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/losses.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/synergy_config.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/synergy_training.cpp
   ${CMAKE_CURRENT_LIST_DIR}/trainer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/svg_plot.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/suite.cpp
 )

@@ -6,14 +6,17 @@
 #include <numeric>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/parallel.h"
 #include "handretarget/core/ops/reduce.h"
 #include "handretarget/core/random.h"
 #include "handretarget/data/dataset.h"
 #include "handretarget/data/filter.h"
 #include "handretarget/train/atomic_file.h"
 #include "handretarget/train/baseline.h"
+#include "handretarget/train/losses.h"
 #include "handretarget/train/metrics.h"
 #include "handretarget/train/sha256.h"
+#include "handretarget/train/synergy_training.h"
 
 namespace handretarget {
 
@@ -98,11 +101,10 @@ RowVector loss_weights(const TargetEncoding& enc, const TrainConfig& c) {
 }
 
 // Mean loss over rows in batches (no graph): the figure the selection and the reports use.
-double batched_loss(const TrainedModel& m, const Matrix& x, const Matrix& y, const RowVector& w) {
+double batched_loss(const TrainedModel& m, const Matrix& x, const Matrix& y, const TrainingLoss& loss) {
   if (x.rows() == 0) return 0.0;
-  const Matrix out = m.predict_outputs(x.cast<double>());
-  const Eigen::ArrayXXf d2 = (out - y).array().square();
-  return (d2.rowwise() * w.array()).cast<double>().sum() / static_cast<double>(out.size());
+  // In scaled target space for every synergy mode (pca-output outputs are components).
+  return loss.evaluate(m.outputs_to_scaled(m.predict_outputs(x.cast<double>())).cast<float>(), y);
 }
 
 nlohmann::json file_records(const std::vector<std::string>& paths) {
@@ -217,7 +219,7 @@ TrainResult train_model(const TrainConfig& c, const std::vector<Recording>& trai
     train_idx = filter_indices(train_idx, zscore_mask_with(ref, ref, c.zscore_threshold));
     val_idx = filter_indices(val_idx, zscore_mask_with(ref, take_rows(all.angles, val_idx), c.zscore_threshold));
     dropped_train = before - train_idx.size() - val_idx.size();
-    if (c.filter_test) {
+    if (c.filter_test == "always" || (c.filter_test == "auto" && !by_file)) {
       if (by_file) {
         Indices t(static_cast<std::size_t>(test_set.inputs.rows()));
         std::iota(t.begin(), t.end(), Index{0});
@@ -257,20 +259,23 @@ TrainResult train_model(const TrainConfig& c, const std::vector<Recording>& trai
   } else {
     m.scaler.fit(enc_train);
   }
+  // PCA / autoencoder synergies, fitted on the scaled training targets (train/synergy_training.h).
+  const SynergyObjective synergy(c.synergy, m, m.scaler.transform(enc_train), m.angles_to_scaled(val_set.angles));
   ModelIo io;
   io.frame_inputs = kGloveInputs;
   io.context = c.context;
-  io.outputs = m.encoding->n_encoded();
+  io.outputs = synergy.model_outputs(m.encoding->n_encoded());
   io.finger_sizes = m.encoding->finger_sizes();
-  m.model = make_model(c.model, io, c.seed);
+  m.model = make_model(synergy.model_options(c.model), io, c.seed);
   m.preprocessing = {{"filter", c.filter},
                      {"zscore_threshold", c.zscore_threshold},
                      {"context", c.context},
                      {"statistics", c.statistics}};
 
   const RowVector w = loss_weights(*m.encoding, c);
+  const TrainingLoss loss_fn(c, *m.encoding, m.scaler);
   const Matrix x_train = train_set.inputs.cast<float>();
-  const Matrix y_train = m.scaler.transform(enc_train).cast<float>();
+  const Matrix y_train = synergy.targets(m.scaler.transform(enc_train)).cast<float>();
   const bool select_on_test = c.selection == "test";
   const Dataset& sel_set = select_on_test ? test_set : val_set;
   const Matrix x_sel = sel_set.inputs.cast<float>();
@@ -292,6 +297,8 @@ TrainResult train_model(const TrainConfig& c, const std::vector<Recording>& trai
   Matrix xb, yb;
   double train_seconds_total = 0.0;
   const auto run_start = Clock::now();
+  // training.threads: products and Adam split over this many threads (deterministic per count).
+  ScopedThreads threads(c.threads);
   for (int epoch = 1; epoch <= c.epochs; ++epoch) {
     const auto t0 = Clock::now();
     m.model->train();
@@ -309,7 +316,7 @@ TrainResult train_model(const TrainConfig& c, const std::vector<Recording>& trai
       }
       adam.zero_grad();
       Tensor pred = m.model->forward(Tensor(xb));
-      Tensor loss = c.loss == "mse" ? mse(pred, Tensor(yb)) : weighted_mse(pred, Tensor(yb), w);
+      Tensor loss = synergy.loss(pred, Tensor(yb), std::cref(loss_fn));
       const float lv = loss.item();
       if (!std::isfinite(lv)) {
         throw TrainingError("epoch " + std::to_string(epoch) + ", batch " + std::to_string(s / bs + 1) +
@@ -330,7 +337,7 @@ TrainResult train_model(const TrainConfig& c, const std::vector<Recording>& trai
     EpochRecord rec;
     rec.epoch = epoch;
     rec.train_loss = loss_sum / double(std::max<Index>(1, seen));
-    rec.val_loss = batched_loss(m, x_sel, y_sel, c.loss == "mse" ? RowVector::Ones(w.cols()) : w);
+    rec.val_loss = batched_loss(m, x_sel, y_sel, loss_fn);
     rec.train_seconds = train_s;
     if (!std::isfinite(rec.val_loss)) {
       throw TrainingError("epoch " + std::to_string(epoch) + ": the selection loss is not finite");
@@ -385,6 +392,7 @@ TrainResult train_model(const TrainConfig& c, const std::vector<Recording>& trai
   metrics["epochs"] = c.epochs;
   metrics["seed"] = c.seed;
   metrics["parameters"] = m.model->parameter_count();
+  metrics["synergy"] = synergy.report();
   nlohmann::json curve = nlohmann::json::array();
   for (const auto& h : result.history) {
     curve.push_back({{"epoch", h.epoch}, {"lr", h.lr}, {"train_loss", h.train_loss}, {"val_loss", h.val_loss}});

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "handretarget/train/optimizer.h"
+#include "handretarget/train/synergy_config.h"
 
 namespace handretarget {
 
@@ -21,7 +22,11 @@ struct TrainConfig {
   int context = 1;                 // glove frames per sample (1 = the published models)
   bool filter = true;              // z-score outlier filter on training rows
   double zscore_threshold = 2.5;
-  bool filter_test = false;        // also drop test rows the training statistics call outliers
+  // Test rows the training statistics call outliers (tracking glitches): "auto" (default) drops
+  // them from random and time splits, as the published code did by filtering before splitting,
+  // and judges a by-file test set (--test-data) on every row; "always" / "never" force it. The
+  // counts are reported. `eval` judges every row unless asked.
+  std::string filter_test = "auto";
   double input_tolerance = 1e-3;
 
   // "split"
@@ -42,9 +47,15 @@ struct TrainConfig {
   AdamOptions adam{1e-3f, 0.9f, 0.999f, 1e-8f, 1e-5f};
   PlateauOptions plateau{10, 0.5f, 0.0f, 1e-4f};
   std::uint64_t seed = 0;
-  std::string loss = "weighted_mse";  // weighted_mse | mse
+  // weighted_mse | mse | geodesic | mse+geodesic (train/losses.h). The geodesic ones need
+  // encoding rot6d or quat: any other encoding is a ConfigError naming training.loss.
+  std::string loss = "weighted_mse";
   double sin_weight = 2.0;            // weight of each ".sin" column in weighted_mse (published)
+  double geodesic_weight = 1.0;       // weight of the geodesic term (radians) in mse+geodesic
   int threads = 1;
+
+  // "synergy": PCA / autoencoder synergies and the range constraint (train/synergy_config.h).
+  SynergyConfig synergy;
 
   // The published protocol preset: selection "test", statistics "all".
   static TrainConfig from_json(const nlohmann::json& j, const std::string& source);
