@@ -3,6 +3,9 @@
 #pragma once
 
 #include <charconv>
+#include <cstdio>
+#include <exception>
+#include <functional>
 #include <cstdint>
 #include <map>
 #include <set>
@@ -85,5 +88,26 @@ class Args {
   std::map<std::string, std::vector<std::string>> values_;
   std::set<std::string> switches_;
 };
+
+// The apps' main(): prints usage for no arguments (exit 2) or --help/-h/help (exit 0), runs
+// dispatch(cmd), and reports errors on one line without a stack trace: a UsageError exits 2,
+// any other exception 1.
+inline int run_main(const char* app, const char* usage, int argc, char** argv,
+                    const std::function<int(const std::string& cmd)>& dispatch) {
+  try {
+    const std::string cmd = argc > 1 ? argv[1] : "";
+    if (cmd == "--help" || cmd == "-h" || cmd == "help" || argc == 1) {
+      std::fputs(usage, stdout);
+      return argc == 1 ? 2 : 0;
+    }
+    return dispatch(cmd);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: %s\n(run %s --help for usage)\n", app, e.what(), app);
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", app, e.what());
+    return 1;
+  }
+}
 
 }  // namespace handretarget::cli

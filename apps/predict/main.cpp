@@ -139,21 +139,10 @@ int run_info(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    const std::string cmd = argc > 1 ? argv[1] : "";
-    if (cmd == "--help" || cmd == "-h" || cmd == "help" || argc == 1) {
-      std::fputs(kUsage, stdout);
-      return argc == 1 ? 2 : 0;
-    }
+  return hr::cli::run_main("handretarget-predict", kUsage, argc, argv, [&](const std::string& cmd) {
     if (cmd == "serve") return run_serve(argc, argv);
     if (cmd == "csv") return run_csv(argc, argv);
     if (cmd == "info") return run_info(argc, argv);
     throw hr::cli::UsageError("unknown command '" + cmd + "'; expected serve, csv or info");
-  } catch (const hr::cli::UsageError& e) {
-    std::fprintf(stderr, "handretarget-predict: %s\n(run handretarget-predict --help for usage)\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "handretarget-predict: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }

@@ -273,21 +273,10 @@ int run_suite_cmd(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    const std::string cmd = argc > 1 ? argv[1] : "";
-    if (cmd == "--help" || cmd == "-h" || cmd == "help" || argc == 1) {
-      std::fputs(kUsage, stdout);
-      return argc == 1 ? 2 : 0;
-    }
+  return hr::cli::run_main("handretarget-train", kUsage, argc, argv, [&](const std::string& cmd) {
     if (cmd == "eval") return run_eval(argc, argv);
     if (cmd == "synth") return run_synth(argc, argv);
     if (cmd == "suite") return run_suite_cmd(argc, argv);
     return run_train(argc, argv);
-  } catch (const hr::cli::UsageError& e) {
-    std::fprintf(stderr, "handretarget-train: %s\n(run handretarget-train --help for usage)\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "handretarget-train: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }
