@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <vector>
+
 #include "handretarget/core/errors.h"
 #include "handretarget/core/ops/dropout.h"
 #include "handretarget/core/ops/elementwise.h"
@@ -132,6 +134,21 @@ TEST_CASE("batch_norm: training statistics, running update, eval mode, gradients
         {random_matrix(6, 3, rng), random_matrix(1, 3, rng, 0.5, 1.5), random_matrix(1, 3, rng)});
   }
   CHECK_THROWS_AS(batch_norm(Tensor(Matrix::Zero(1, 2)), gamma, beta, rm, rv, true), ShapeError);
+}
+
+TEST_CASE("dropout mask: same stream and decisions as one uniform_float per entry", "[core]") {
+  // The mask loop compares integers; this is the rule it must reproduce draw for draw, at
+  // probabilities exact in binary (0.25, 0.5) and not (0.1, 0.3), and at 0.
+  for (const float p : {0.0f, 0.1f, 0.25f, 0.3f, 0.5f, 0.9f}) {
+    Rng fast(123), reference(123);
+    std::vector<float> mask(4099);
+    dropout_mask(mask.data(), static_cast<Index>(mask.size()), p, fast);
+    for (const float m : mask) {
+      const float expected = reference.uniform_float() < p ? 0.0f : 1.0f / (1.0f - p);
+      REQUIRE(m == expected);
+    }
+    CHECK(fast.next_u64() == reference.next_u64());  // the generator advanced exactly as far
+  }
 }
 
 TEST_CASE("dropout: seeded mask, scaling, eval identity, gradient", "[core][grad]") {

@@ -12,7 +12,17 @@ class Rng {
   explicit Rng(std::uint64_t seed = 0) { reseed(seed); }
   void reseed(std::uint64_t seed);
 
-  std::uint64_t next_u64();
+  std::uint64_t next_u64() {  // inline: dropout masks draw millions per epoch
+    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
   // Uniform in [0, 1) with 24 random bits (exactly representable as float).
   float uniform_float() { return static_cast<float>(next_u64() >> 40) * 0x1.0p-24f; }
   // Uniform in [0, 1) with 53 random bits.
@@ -32,6 +42,7 @@ class Rng {
   void set_state(const State& st);
 
  private:
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   std::uint64_t s_[4];
   bool has_spare_ = false;
   double spare_ = 0.0;

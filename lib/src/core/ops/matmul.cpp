@@ -30,36 +30,45 @@ void check_linear(const char* op, const Tensor& x, const Tensor& w, const Tensor
   }
 }
 
-// Rows of a batch per part are kept a multiple of this, so blocks stay whole SIMD panels.
-constexpr long kRowAlign = 8;
+// Parts split along a feature dimension and keep it a multiple of this (one AVX-512 register of
+// floats), so every part starts on a whole SIMD panel.
+constexpr long kFeatureAlign = 16;
 
-// out = act(x w^T + b), the product split by batch rows over the scope's threads. The bias and
-// the activation are applied to each block while it is still in cache.
+// out = act(x w^T + b), split by output features over the scope's threads: each part multiplies
+// the whole (small) batch by its own rows of w, so no part packs the weights another part packs,
+// and applies the bias and the activation to its block while it is still in cache.
 Matrix linear_forward(const Matrix& x, const Matrix& w, const Tensor& b, bool leaky, float slope) {
   Matrix out(x.rows(), w.rows());
-  parallel_ranges(x.rows(), kRowAlign, [&](long r0, long r1) {
-    auto o = out.middleRows(r0, r1 - r0);
-    o.noalias() = x.middleRows(r0, r1 - r0) * w.transpose();
-    if (b.defined()) o.rowwise() += b.value().row(0);
+  parallel_ranges(w.rows(), kFeatureAlign, [&](long c0, long c1) {
+    auto o = out.middleCols(c0, c1 - c0);
+    // Eigen's `o = A*B` zero-fills o and then accumulates; starting from the broadcast bias and
+    // accumulating saves that pass and the separate bias pass.
+    if (b.defined()) {
+      o.rowwise() = b.value().row(0).segment(c0, c1 - c0);
+      o.noalias() += x * w.middleRows(c0, c1 - c0).transpose();
+    } else {
+      o.noalias() = x * w.middleRows(c0, c1 - c0).transpose();
+    }
     if (leaky) o.array() = (o.array() > 0.0f).select(o.array(), o.array() * slope);
   });
   return out;
 }
 
-// Gradients of y = x w^T + b for dy = g: dx = g w (split by rows of x), dw = g^T x and
-// db = colsum(g) (split by rows of w), each written in place into the parameter's buffer.
+// Gradients of y = x w^T + b for dy = g: dx = g w (split by input features, i.e. columns of w),
+// dw = g^T x and db = colsum(g) (split by output features, i.e. rows of w), each written in place
+// into the parameter's buffer. Every split partitions w, the large operand.
 void linear_backward(Inputs& in, const Matrix& g) {
   const Tensor& x = in[0];
   const Tensor& w = in[1];
   if (x.requires_grad()) {
     bool assign = false;
     Matrix* dx = x.grad_for_write(&assign);
-    parallel_ranges(g.rows(), kRowAlign, [&](long r0, long r1) {
-      auto d = dx->middleRows(r0, r1 - r0);
+    parallel_ranges(w.cols(), kFeatureAlign, [&](long c0, long c1) {
+      auto d = dx->middleCols(c0, c1 - c0);
       if (assign) {
-        d.noalias() = g.middleRows(r0, r1 - r0) * w.value();
+        d.noalias() = g * w.value().middleCols(c0, c1 - c0);
       } else {
-        d.noalias() += g.middleRows(r0, r1 - r0) * w.value();
+        d.noalias() += g * w.value().middleCols(c0, c1 - c0);
       }
     });
   }
@@ -67,7 +76,7 @@ void linear_backward(Inputs& in, const Matrix& g) {
   Matrix* dw = w.requires_grad() ? w.grad_for_write(&assign_w) : nullptr;
   Matrix* db = in.size() > 2 && in[2].requires_grad() ? in[2].grad_for_write(&assign_b) : nullptr;
   if (dw == nullptr && db == nullptr) return;
-  parallel_ranges(g.cols(), kRowAlign, [&](long o0, long o1) {
+  parallel_ranges(g.cols(), kFeatureAlign, [&](long o0, long o1) {
     const auto go = g.middleCols(o0, o1 - o0);
     if (dw != nullptr) {
       auto d = dw->middleRows(o0, o1 - o0);
