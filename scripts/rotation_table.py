@@ -38,10 +38,12 @@ def load(pattern, parse):
 
 
 def ours(j):
+    # smoothness is null where the test rows are not consecutive frames (random split)
+    num = lambda k: float("nan") if j.get(k) is None else j[k]
     return {"mae": j["mae_deg"], "geod": j["geod_deg"], "p95": j["geod_deg_p95"],
             "worst": j["geod_deg_worst"], "worst_name": j["geod_deg_worst_joint"],
-            "sm_pred": j.get("geod_smoothness_pred_deg", 0.0), "sm_true": j.get("geod_smoothness_true_deg", 0.0),
-            "esm_pred": j.get("smoothness_pred_deg", 0.0), "esm_true": j.get("smoothness_true_deg", 0.0),
+            "sm_pred": num("geod_smoothness_pred_deg"), "sm_true": num("geod_smoothness_true_deg"),
+            "esm_pred": num("smoothness_pred_deg"), "esm_true": num("smoothness_true_deg"),
             "epoch": j["best_epoch"], "s_per_epoch": j["s_per_epoch"], "epochs": j["epochs"]}
 
 

@@ -63,7 +63,9 @@ void print_figures(const nlohmann::json& m) {
                 m.value("geod_deg_p95", 0.0), m.value("geod_deg_worst", 0.0),
                 m.value("geod_deg_worst_joint", "").c_str());
   }
-  if (m.value("smoothness_true_deg", 0.0) > 0) {
+  // null when the test rows are not consecutive frames (a random split)
+  if (m.contains("smoothness_true_deg") && m["smoothness_true_deg"].is_number() &&
+      m.contains("geod_smoothness_true_deg") && m["geod_smoothness_true_deg"].is_number()) {
     std::printf("  frame-to-frame change, predicted / recorded: Euler %.3f / %.3f deg, geodesic %.3f / %.3f deg\n",
                 m.value("smoothness_pred_deg", 0.0), m.value("smoothness_true_deg", 0.0),
                 m.value("geod_smoothness_pred_deg", 0.0), m.value("geod_smoothness_true_deg", 0.0));

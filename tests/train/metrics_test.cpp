@@ -75,9 +75,17 @@ TEST_CASE("angle metrics: geodesic error per joint, p95, worst joint, smoothness
   CHECK(j["geod_deg_per_joint"][0]["name"] == layout.joint_name(0));
   CHECK(j["geod_deg_per_joint"][2]["geod_deg"].get<double>() == Approx(70.0));
   CHECK(j["geod_smoothness_true_deg"].get<double>() == Approx(85.0 / 3.0));
-  // Rows that are not consecutive frames give no smoothness.
-  CHECK(angle_metrics(pred, truth, {0, 1}).geod_smoothness_pred_deg == 0.0);
-  CHECK(angle_metrics(pred, truth).geod_smoothness_pred_deg == 0.0);
+  // Rows that are not consecutive frames give no smoothness: NaN in the struct, null in JSON
+  // (a random split's test rows), not a misleading 0.
+  const AngleMetrics apart = angle_metrics(pred, truth, {0, 1});
+  CHECK(std::isnan(apart.geod_smoothness_pred_deg));
+  CHECK(std::isnan(apart.smoothness_true_deg));
+  CHECK(std::isnan(angle_metrics(pred, truth).geod_smoothness_pred_deg));
+  const nlohmann::json ja = angle_metrics_json(apart, layout);
+  CHECK(ja["smoothness_pred_deg"].is_null());
+  CHECK(ja["smoothness_true_deg"].is_null());
+  CHECK(ja["geod_smoothness_pred_deg"].is_null());
+  CHECK(ja["geod_smoothness_true_deg"].is_null());
   CHECK_THROWS_AS(angle_metrics_json(m, HandLayout::from_letters("TI")), ShapeError);
 }
 

@@ -136,6 +136,7 @@ AngleMetrics angle_metrics(const Eigen::MatrixXd& pred, const Eigen::MatrixXd& t
 }
 
 nlohmann::json angle_metrics_json(const AngleMetrics& m, const HandLayout& layout) {
+  const auto or_null = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
   nlohmann::json per = nlohmann::json::array();
   for (std::size_t j = 0; j < m.mae_deg_per_angle.size(); ++j) {
     per.push_back({{"joint", layout.angle_column(static_cast<int>(j))},
@@ -161,15 +162,15 @@ nlohmann::json angle_metrics_json(const AngleMetrics& m, const HandLayout& layou
           {"mae_deg", m.mae_deg},
           {"mae_deg_worst", m.mae_deg_worst},
           {"mae_deg_per_joint", per},
-          {"smoothness_pred_deg", m.smoothness_pred_deg},
-          {"smoothness_true_deg", m.smoothness_true_deg},
+          {"smoothness_pred_deg", or_null(m.smoothness_pred_deg)},
+          {"smoothness_true_deg", or_null(m.smoothness_true_deg)},
           {"geod_deg", m.geod_deg},
           {"geod_deg_p95", m.geod_deg_p95},
           {"geod_deg_worst", m.geod_deg_worst},
           {"geod_deg_worst_joint", m.geod_worst_joint >= 0 ? joint_key(m.geod_worst_joint) : ""},
           {"geod_deg_per_joint", geod},
-          {"geod_smoothness_pred_deg", m.geod_smoothness_pred_deg},
-          {"geod_smoothness_true_deg", m.geod_smoothness_true_deg}};
+          {"geod_smoothness_pred_deg", or_null(m.geod_smoothness_pred_deg)},
+          {"geod_smoothness_true_deg", or_null(m.geod_smoothness_true_deg)}};
 }
 
 }  // namespace handretarget

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <string>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -21,15 +22,19 @@ namespace handretarget {
 // |wrap(a - b)| in degrees, in [0, 180].
 double circular_abs_diff_deg(double a, double b);
 
+// A figure the rows given cannot measure (written as null in JSON).
+inline constexpr double kNotMeasured = std::numeric_limits<double>::quiet_NaN();
+
 struct AngleMetrics {
   long rows = 0;
   std::vector<double> mae_deg_per_angle;  // layout angle order
   double mae_deg = 0.0;                   // mean over angles of the per-angle MAE
   double mae_deg_worst = 0.0;
   // Mean absolute frame-to-frame change of the predicted and the recorded angles (degrees),
-  // over consecutive rows of the same recording; 0 when no consecutive rows were given.
-  double smoothness_pred_deg = 0.0;
-  double smoothness_true_deg = 0.0;
+  // over consecutive rows of the same recording; NaN (JSON null) when no consecutive rows were
+  // given, e.g. a random split's test rows.
+  double smoothness_pred_deg = kNotMeasured;
+  double smoothness_true_deg = kNotMeasured;
 
   // Geodesic error per joint (3 angle columns): mean over rows, per joint in layout order.
   std::vector<double> geod_deg_per_joint;
@@ -40,10 +45,10 @@ struct AngleMetrics {
   // (numpy.percentile's default): sorted v[0..n-1], position 0.95 (n - 1).
   double geod_deg_p95 = 0.0;
   // Mean frame-to-frame geodesic change of each joint's predicted and recorded rotation
-  // (degrees), over consecutive rows of one segment and all joints; 0 without segments. Unlike
+  // (degrees), over consecutive rows of one segment and all joints; NaN without them. Unlike
   // the Euler figure it does not count a jump to Unity's twin triple as motion.
-  double geod_smoothness_pred_deg = 0.0;
-  double geod_smoothness_true_deg = 0.0;
+  double geod_smoothness_pred_deg = kNotMeasured;
+  double geod_smoothness_true_deg = kNotMeasured;
 };
 
 // pred, truth: [N, n_angles] degrees, n_angles a multiple of 3 for the geodesic figures (else
