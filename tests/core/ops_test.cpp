@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "handretarget/core/errors.h"
@@ -8,6 +10,7 @@
 #include "handretarget/core/ops/matmul.h"
 #include "handretarget/core/ops/norm.h"
 #include "handretarget/core/ops/reduce.h"
+#include "handretarget/core/parallel.h"
 #include "support/gradcheck.h"
 
 using namespace handretarget;
@@ -136,18 +139,38 @@ TEST_CASE("batch_norm: training statistics, running update, eval mode, gradients
   CHECK_THROWS_AS(batch_norm(Tensor(Matrix::Zero(1, 2)), gamma, beta, rm, rv, true), ShapeError);
 }
 
-TEST_CASE("dropout mask: same stream and decisions as one uniform_float per entry", "[core]") {
-  // The mask loop compares integers; this is the rule it must reproduce draw for draw, at
-  // probabilities exact in binary (0.25, 0.5) and not (0.1, 0.3), and at 0.
+TEST_CASE("dropout mask: SplitMix64 from one key, exact thresholds, same for any thread count", "[core]") {
+  // Reference written from Vigna's splitmix64.c: state += golden gamma, then the two xor-shift
+  // multiplies; the entry is dropped when the output's top 24 bits as a float in [0, 1) are < p.
+  const auto splitmix = [](std::uint64_t& state) {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  };
   for (const float p : {0.0f, 0.1f, 0.25f, 0.3f, 0.5f, 0.9f}) {
-    Rng fast(123), reference(123);
-    std::vector<float> mask(4099);
-    dropout_mask(mask.data(), static_cast<Index>(mask.size()), p, fast);
+    Rng rng(123), keys(123);
+    std::vector<float> mask(20011);
+    dropout_mask(mask.data(), static_cast<Index>(mask.size()), p, rng);
+    std::uint64_t state = keys.next_u64();
+    long dropped = 0;
     for (const float m : mask) {
-      const float expected = reference.uniform_float() < p ? 0.0f : 1.0f / (1.0f - p);
-      REQUIRE(m == expected);
+      const float u = static_cast<float>(splitmix(state) >> 40) * 0x1.0p-24f;
+      REQUIRE(m == (u < p ? 0.0f : 1.0f / (1.0f - p)));
+      dropped += m == 0.0f;
     }
-    CHECK(fast.next_u64() == reference.next_u64());  // the generator advanced exactly as far
+    CHECK(rng.next_u64() == keys.next_u64());  // exactly one draw per mask
+    // 20011 Bernoulli(p) draws: within 5 standard deviations of the mean
+    const double mean = p * 20011.0, sd = std::sqrt(20011.0 * p * (1.0 - p));
+    CHECK(std::abs(static_cast<double>(dropped) - mean) <= 5.0 * sd + 1e-9);
+    // Split over two threads (20011 entries: several parts), the mask is the same.
+    std::vector<float> threaded(mask.size());
+    Rng again(123);
+    {
+      ScopedThreads two(2);
+      dropout_mask(threaded.data(), static_cast<Index>(threaded.size()), p, again);
+    }
+    CHECK(threaded == mask);
   }
 }
 
