@@ -1,19 +1,33 @@
 #include "handretarget/core/parallel.h"
 
+#include <chrono>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace handretarget {
 
 namespace {
 thread_local ScopedThreads* t_scope = nullptr;
-// Spin this many polls before sleeping: a training step issues parts every few microseconds,
-// far less than a futex wake-up costs, while an idle scope must not burn a core.
-constexpr int kSpins = 20000;
+// How long a worker polls for the next part before it sleeps. A training step issues parts
+// every 10-100 us with serial work (normalisation, the loss, bookkeeping) between them; a
+// worker that has gone to sleep costs a futex wake-up (syscalls on both sides, and the
+// hypervisor's) per part, which profiling showed as ~10% of a two-thread FCNN epoch with the
+// earlier ~10 us spin. An idle scope still sleeps after this long.
+constexpr auto kSpinFor = std::chrono::microseconds(300);
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#endif
+}
 }  // namespace
 
 ScopedThreads* detail::current_scope() { return t_scope; }
 int current_threads() { return t_scope ? t_scope->threads() : 1; }
 
 ScopedThreads::ScopedThreads(int threads) : previous_(t_scope) {
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { worker(i); });
+  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { worker(); });
   t_scope = this;
 }
 
@@ -33,36 +47,58 @@ void ScopedThreads::run_parts(void (*fn)(void*, int), void* ctx) {
     fn(ctx, 0);
     return;
   }
+  // Publish the call, then open it: done_ is reset before next_, so a worker still leaving the
+  // previous call (whose parts were all claimed and finished) can only claim parts of this one,
+  // and it reads fn_/ctx_ after its claim (acquire on next_).
   {
     std::lock_guard<std::mutex> lock(mutex_);
     fn_ = fn;
     ctx_ = ctx;
-    pending_.store(static_cast<int>(workers_.size()));
+    parts_.store(threads(), std::memory_order_relaxed);
+    done_.store(0, std::memory_order_relaxed);
+    next_.store(0, std::memory_order_release);
     generation_.fetch_add(1, std::memory_order_release);
   }
   wake_.notify_all();
-  // Part 0 runs here with no scope, so an op it calls runs inline instead of re-entering.
+  // Parts run here with no scope, so an op they call runs inline instead of re-entering.
   t_scope = nullptr;
-  fn(ctx, 0);
+  run_claimed();
   t_scope = this;
-  for (int spin = 0; pending_.load(std::memory_order_acquire) != 0; ++spin) {
-    if (spin > kSpins) std::this_thread::yield();
+  // Every part is claimed; wait for the ones a worker is still running.
+  const int parts = parts_.load(std::memory_order_relaxed);
+  for (int spin = 0; done_.load(std::memory_order_acquire) != parts; ++spin) {
+    if (spin > 4096) {
+      std::this_thread::yield();
+    } else {
+      cpu_relax();
+    }
   }
 }
 
-void ScopedThreads::worker(int index) {
+void ScopedThreads::run_claimed() {
+  for (;;) {
+    const int i = next_.fetch_add(1, std::memory_order_acq_rel);
+    if (i >= parts_.load(std::memory_order_relaxed)) return;
+    fn_(ctx_, i);
+    done_.fetch_add(1, std::memory_order_acq_rel);
+  }
+}
+
+void ScopedThreads::worker() {
   unsigned seen = 0;
   for (;;) {
-    int spin = 0;
-    while (generation_.load(std::memory_order_acquire) == seen && spin < kSpins) ++spin;
+    const auto spin_until = std::chrono::steady_clock::now() + kSpinFor;
+    for (int spin = 0; generation_.load(std::memory_order_acquire) == seen; ++spin) {
+      cpu_relax();
+      if ((spin & 63) == 63 && std::chrono::steady_clock::now() > spin_until) break;
+    }
     if (generation_.load(std::memory_order_acquire) == seen) {
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return generation_.load() != seen; });
     }
     seen = generation_.load(std::memory_order_acquire);
     if (stop_.load()) return;
-    fn_(ctx_, index);
-    pending_.fetch_sub(1, std::memory_order_acq_rel);
+    run_claimed();
   }
 }
 

@@ -3,8 +3,10 @@
 // While a ScopedThreads(n) lives on a thread, ops called from that thread split their work into
 // n fixed parts and run them on n threads (the caller and n - 1 workers the guard owns). Each
 // part always covers the same rows, so results are deterministic for a given thread count.
-// Without a guard, or with n = 1, everything runs inline on the caller. Workers spin briefly
-// and then sleep, so an idle guard costs nothing.
+// Parts are claimed, not assigned: the caller takes any part no worker has started, so a
+// worker that has lost its core (a busy machine) delays nothing. Without a guard, or with
+// n = 1, everything runs inline on the caller. Workers poll briefly and then sleep, so an
+// idle guard costs nothing.
 #pragma once
 
 #include <algorithm>
@@ -37,7 +39,9 @@ class ScopedThreads {
     (*static_cast<F*>(f))(i);
   }
   void run_parts(void (*fn)(void*, int), void* ctx);
-  void worker(int index);
+  void worker();
+  // Claims and runs parts of the current call until none is left.
+  void run_claimed();
 
   ScopedThreads* previous_;
   std::vector<std::thread> workers_;
@@ -45,8 +49,10 @@ class ScopedThreads {
   std::condition_variable wake_;
   void (*fn_)(void*, int) = nullptr;
   void* ctx_ = nullptr;
+  std::atomic<int> parts_{0};  // parts of the current call
   std::atomic<unsigned> generation_{0};
-  std::atomic<int> pending_{0};
+  std::atomic<int> next_{0};  // next unclaimed part of the current call
+  std::atomic<int> done_{0};  // parts of the current call finished
   std::atomic<bool> stop_{false};
 };
 
