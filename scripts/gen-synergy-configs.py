@@ -58,6 +58,15 @@ def variants():
                 name += "-constraint"
                 desc += ", plus the range constraint"
             yield name, desc, {"synergy": syn}
+    # Beyond the paper: the projection and latent losses plus the plain (weighted) MSE on the
+    # encoded targets, gamma = 1, which holds the directions those losses cannot see.
+    for k in COUNTS:
+        yield (f"pca-loss-{k}-mse", f"MSE in the space of {k} of 62 PCA components plus the plain MSE",
+               {"synergy": {"mode": "pca-loss", "components": k, "components_of": 62, "gamma": 1.0}})
+    for latent in LATENTS:
+        yield (f"ae-latent-{latent}-mse", f"frozen autoencoder latent loss, L = {latent} of 62, plus the plain MSE",
+               {"synergy": {"mode": "ae-latent", "latent": latent, "latent_of": 62, "gamma": 1.0,
+                            "autoencoder": {"hidden": [512, 256], "epochs": 100, "batch_size": 64, "lr": 0.001}}})
 
 
 def main():

@@ -5,7 +5,7 @@
 #   env: RUNS (default /tmp/handretarget-synergy-runs), GLOVE (default ../shared/data/glove),
 #        ONLY (which datasets: "real-random real-byfile synth5"),
 #        MODELS (override the models a dataset runs, e.g. "transformer"), NO_REPORT=1 (skip the
-#        final report pass, for parallel invocations)
+#        final report pass, for parallel invocations), BEYOND=1 (also the -mse variants)
 set -eu
 BUILD=${1:?usage: run-synergy-suites.sh BUILD_DIR [EPOCHS] [AE_EPOCHS]}
 EPOCHS=${2:-20}
@@ -18,7 +18,10 @@ TRAIN="$BUILD/apps/train/handretarget-train"
 CFG="$HERE/configs/synergies"
 mkdir -p "$RUNS"
 
-VARIANTS="sincos pca-output-* euler-raw pca-loss-* ae-latent-*"  # cheap and central ones first
+# The paper's experiments, cheap and central ones first; BEYOND=1 adds the pca-loss/ae-latent
+# variants with the plain MSE term (gamma = 1), which are not in the paper.
+VARIANTS="sincos pca-output-?? euler-raw pca-loss-?? ae-latent-?? ae-latent-??-constraint"
+[ -n "${BEYOND:-}" ] && VARIANTS="$VARIANTS pca-loss-??-mse ae-latent-??-mse"
 
 suite() {  # name, title, models, then extra args
   name=$1; title=$2; all_models=$3; models=${MODELS:-$3}; shift 3
@@ -29,10 +32,10 @@ suite() {  # name, title, models, then extra args
     done
   done
   [ -n "${NO_REPORT:-}" ] && return 0
-  # Final pass: every selected run exists, so this only writes the report over all of them.
+  # Final pass: the report over every run that exists (trains nothing).
   only='*'; [ "$all_models" = fcnn ] && only='fcnn-*'
   "$TRAIN" suite --configs "$CFG" --out "$RUNS/$name" --report "$HERE/docs/synergy-report/$name" \
-    --only "$only" --epochs "$EPOCHS" --ae-epochs "$AE_EPOCHS" --title "$title" "$@"
+    --only "$only" --epochs "$EPOCHS" --ae-epochs "$AE_EPOCHS" --title "$title" --no-train "$@"
 }
 
 for d in $ONLY; do

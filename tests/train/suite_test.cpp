@@ -29,7 +29,7 @@ TEST_CASE("every generated synergy config parses", "[train][suite][config]") {
     CHECK_NOTHROW(TrainConfig::from_file(e.path().string()));
     ++n;
   }
-  CHECK(n == 36);
+  CHECK(n == 52);  // the paper's 18 experiments x 2 models, plus 8 x 2 with the plain MSE term
 }
 
 TEST_CASE("suite trains each config once, resumes, and writes a report", "[train][suite][e2e]") {

@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/ops/reduce.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/train/model_file.h"
@@ -97,6 +98,37 @@ TEST_CASE("synergy ae-latent with constraint trains and reloads identically", "[
              42);
 }
 
+TEST_CASE("synergy pca-loss plus the plain MSE term (gamma) trains and reloads identically", "[train][synergy][e2e]") {
+  check_mode("fcnn", {{"mode", "pca-loss"}, {"components", 10}, {"gamma", 1.0}}, 42);
+}
+
+TEST_CASE("synergy gamma adds exactly gamma times the base loss", "[train][synergy]") {
+  // Data of rank 3 in 6 columns; a 2-component pca-loss, then the same with gamma = 0.5.
+  Rng rng(8);
+  Eigen::MatrixXd latent(200, 3), mix(3, 6);
+  for (Index i = 0; i < latent.size(); ++i) latent.data()[i] = rng.normal();
+  for (Index i = 0; i < mix.size(); ++i) mix.data()[i] = rng.normal();
+  const Eigen::MatrixXd y = latent * mix;
+  SynergyConfig c;
+  c.mode = "pca-loss";
+  c.components = 2;
+  TrainedModel m0, m1;
+  const SynergyObjective plain(c, m0, y, Eigen::MatrixXd());
+  c.gamma = 0.5;
+  const SynergyObjective with_mse(c, m1, y, Eigen::MatrixXd());
+  Matrix p(5, 6), t(5, 6);
+  for (Index i = 0; i < p.size(); ++i) {
+    p.data()[i] = static_cast<float>(rng.normal());
+    t.data()[i] = static_cast<float>(rng.normal());
+  }
+  const SynergyObjective::BaseLoss base = [](const Tensor& a, const Tensor& b) { return mse(a, b); };
+  const double l0 = plain.loss(Tensor(p), Tensor(t), base).item();
+  const double l1 = with_mse.loss(Tensor(p), Tensor(t), base).item();
+  const double mse_ref = static_cast<double>((p - t).squaredNorm()) / static_cast<double>(p.size());
+  CHECK(l1 == Approx(l0 + 0.5 * mse_ref).epsilon(1e-5));
+  CHECK(with_mse.report()["gamma"].get<double>() == 0.5);
+}
+
 TEST_CASE("train_autoencoder lowers the reconstruction loss and freezes the result", "[train][synergy]") {
   Rng rng(4);
   Matrix latent(400, 2), mix(2, 6);
@@ -123,6 +155,8 @@ TEST_CASE("synergy config errors name the key", "[train][synergy][config]") {
   CHECK_THROWS_WITH(parse({{"mode", "pca"}}), Catch::Contains("synergy.mode"));
   CHECK_THROWS_WITH(parse({{"mode", "pca-loss"}, {"components", 5}, {"bogus", 1}}), Catch::Contains("bogus"));
   CHECK_THROWS_WITH(parse({{"mode", "ae-latent"}}), Catch::Contains("latent"));
+  CHECK_THROWS_WITH(parse({{"mode", "pca-output"}, {"components", 5}, {"gamma", 1}}), Catch::Contains("synergy.gamma"));
+  CHECK_THROWS_WITH(parse({{"mode", "pca-loss"}, {"components", 5}, {"gamma", -1}}), Catch::Contains("synergy.gamma"));
   CHECK_THROWS_WITH(parse({{"mode", "none"}, {"latent", 4}}), Catch::Contains("synergy.latent"));
   CHECK_THROWS_WITH(parse({{"mode", "pca-loss"}, {"components", 5}, {"variance", 0.9}}), Catch::Contains("variance"));
   CHECK_THROWS_WITH(parse({{"mode", "ae-latent"}, {"latent", 4}, {"autoencoder", {{"epochs", 0}}}}),

@@ -17,6 +17,7 @@ SynergyConfig SynergyConfig::from_reader(JsonReader& r) {
   s.constraint = r.get<bool>("constraint", s.constraint);
   s.alpha = r.get<double>("alpha", s.alpha);
   s.beta = r.get<double>("beta", s.beta);
+  s.gamma = r.get<double>("gamma", s.gamma);
   {
     JsonReader a = r.child("autoencoder");
     s.ae_hidden = a.get<std::vector<Index>>("hidden", s.ae_hidden);
@@ -42,6 +43,11 @@ SynergyConfig SynergyConfig::from_reader(JsonReader& r) {
   if (!(s.variance >= 0 && s.variance <= 1)) r.fail("variance", "must be in (0, 1]");
   if (!(s.alpha >= 0) || !std::isfinite(s.alpha)) r.fail("alpha", "must be a finite number >= 0");
   if (!(s.beta >= 0) || !std::isfinite(s.beta)) r.fail("beta", "must be a finite number >= 0");
+  if (!(s.gamma >= 0) || !std::isfinite(s.gamma)) r.fail("gamma", "must be a finite number >= 0");
+  if (s.gamma > 0 && s.mode != "pca-loss" && s.mode != "ae-latent") {
+    r.fail("gamma", "adds the base loss to a pca-loss or ae-latent objective; mode \"" + s.mode +
+                        "\" already trains on it");
+  }
   if (s.uses_pca()) {
     if (s.components > 0 && s.variance > 0) {
       r.fail("variance", "give either \"components\" or \"variance\" for mode \"" + s.mode + "\", not both");
@@ -71,6 +77,7 @@ nlohmann::json SynergyConfig::to_json() const {
           {"constraint", constraint},
           {"alpha", alpha},
           {"beta", beta},
+          {"gamma", gamma},
           {"autoencoder",
            {{"hidden", ae_hidden},
             {"epochs", ae_epochs},

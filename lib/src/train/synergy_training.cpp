@@ -161,13 +161,14 @@ Tensor SynergyObjective::loss(const Tensor& pred, const Tensor& target, const Ba
     main = base(pred, target);
   }
   if (config_.alpha != 1.0) main = scale(main, static_cast<float>(config_.alpha));
+  if (config_.gamma > 0) main = add(main, scale(base(pred, target), static_cast<float>(config_.gamma)));
   if (!config_.constraint) return main;
   return add(main, scale(range_constraint_loss(pred, lo_, hi_), static_cast<float>(config_.beta)));
 }
 
 nlohmann::json SynergyObjective::report() const {
   nlohmann::json j = {{"mode", mode_}, {"constraint", config_.constraint}, {"alpha", config_.alpha},
-                      {"beta", config_.beta}};
+                      {"beta", config_.beta}, {"gamma", config_.gamma}};
   if (pca_) {
     j["components"] = pca_->n_components();
     j["explained_variance_ratio_kept"] = pca_->explained_variance_ratio().sum();

@@ -14,6 +14,10 @@
 //   "latent": L, "latent_of": D            the autoencoder's latent size, scaled the same way
 //   "constraint": bool                     add beta * range constraint on the model outputs
 //   "alpha", "beta"                        total = alpha * main + beta * constraint (1, 1)
+//   "gamma"                                pca-loss / ae-latent only: + gamma * the base loss
+//                 (the training loss, e.g. weighted MSE, on the encoded targets); default 0,
+//                 the published objective. The projection and latent losses are blind to the
+//                 directions they drop; this term holds those directions to the target.
 //   "autoencoder": {"hidden": [512, 256], "epochs": 60, "batch_size": 64, "lr": 1e-3,
 //                   "weight_decay": 0, "seed": 0}
 // Unknown keys and bad values are ConfigErrors naming "synergy.<key>".
@@ -40,6 +44,7 @@ struct SynergyConfig {
   bool constraint = false;
   double alpha = 1.0;
   double beta = 1.0;
+  double gamma = 0.0;
   std::vector<Index> ae_hidden = {512, 256};
   int ae_epochs = 60;
   int ae_batch_size = 64;
