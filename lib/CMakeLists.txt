@@ -17,6 +17,13 @@ target_link_libraries(handretarget
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE $<BUILD_INTERFACE:handretarget_warnings> $<BUILD_INTERFACE:handretarget_tuning>)
 set_target_properties(handretarget PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(HANDRETARGET_NATIVE)
+  # Eigen's object layout (its alignment, EIGEN_MAX_ALIGN_BYTES) follows the SIMD width it is
+  # compiled for, and our headers hold Eigen types: code linking a native build must be
+  # compiled for the same CPU, or objects cross the boundary misaligned (heap corruption in
+  # the consumer test). Export the flag with the target.
+  target_compile_options(handretarget PUBLIC -march=native)
+endif()
 
 # Packaging: `cmake --install` puts the headers, the library and a CMake package under the
 # prefix, so that find_package(handretarget CONFIG) + handretarget::handretarget work

@@ -41,6 +41,11 @@ for g in $GROUPS_; do
               --context "$t" --epochs "$EPOCHS_CONTEXT"
           run "ctx-$model-byfile-T$t" --config "configs/$model.json" --data "$MAIN" \
               --test-data "${OTHERS[@]}" --context "$t" --epochs "$EPOCHS_CONTEXT"
+          # Every row of the other recordings through the saved model: the same figures plus
+          # the geodesic error and smoothness (runs from before those metrics lack them).
+          [ -f "$OUT/eval-ctx-$model-byfile-T$t.json" ] ||
+            "$BIN/handretarget-train" eval --model "$OUT/ctx-$model-byfile-T$t.hrm" --data "${OTHERS[@]}" \
+                --metrics "$OUT/eval-ctx-$model-byfile-T$t.json" > /dev/null
         done
       done
       ;;

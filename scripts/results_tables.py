@@ -45,18 +45,28 @@ def main_table(d):
 
 
 def context_table(d):
-    print("| model | split | context T | test MSE | MAE mean (deg) | MAE worst (deg) | smoothness pred / recorded (deg/frame) | best epoch | s/epoch |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| model | split | context T | test MSE | MAE mean (deg) | MAE worst (deg) | geodesic mean (deg) "
+          "| frame-to-frame change, geodesic: pred / recorded (deg) | Euler: pred / recorded (deg) | best epoch | s/epoch |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for model in ("fcnn", "transformer"):
         for split in ("random", "byfile"):
             for t in (1, 4, 8):
                 m = load(d, f"ctx-{model}-{split}-T{t}")
                 if m is None:
                     continue
-                sm = "n/a (random rows)" if split == "random" else \
-                    f"{m['smoothness_pred_deg']:.3f} / {m['smoothness_true_deg']:.3f}"
+                # by file: the saved model re-evaluated on every test row (eval-*.json) also
+                # gives the geodesic figures for runs that predate them
+                e = load(d, f"eval-ctx-{model}-{split}-T{t}") if split == "byfile" else None
+                g = e if e is not None else m
+                geod = f"{g['geod_deg']:.3f}" if g.get("geod_deg") is not None else "–"
+                if split == "random":
+                    sm = esm = "n/a (random rows)"
+                else:
+                    sm = f"{g['geod_smoothness_pred_deg']:.3f} / {g['geod_smoothness_true_deg']:.3f}"
+                    esm = f"{m['smoothness_pred_deg']:.3f} / {m['smoothness_true_deg']:.3f}"
                 print(f"| {model} | {'by file' if split == 'byfile' else 'random'} | {t} | {m['test_mse']:.4f} | "
-                      f"{m['mae_deg']:.3f} | {m['mae_deg_worst']:.3f} | {sm} | {m['best_epoch']} | {m['s_per_epoch']:.3f} |")
+                      f"{m['mae_deg']:.3f} | {m['mae_deg_worst']:.3f} | {geod} | {sm} | {esm} | {m['best_epoch']} | "
+                      f"{m['s_per_epoch']:.3f} |")
     print()
 
 

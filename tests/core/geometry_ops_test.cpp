@@ -254,11 +254,13 @@ TEST_CASE("rotation_angle and quat_angle match the double-precision angle", "[ro
   // Float inputs (rounded to ~6e-8) limit both to a few 1e-7 rad, including at 0 and 180 deg.
   CHECK(worst6 < 2e-6);
   CHECK(worstq < 2e-6);
-  // Identical inputs give exactly 0.
-  CHECK(quat_angle(Tensor(pr.tq), Tensor(pr.tq)).value().isZero(0.0f));
+  // Identical inputs give 0: exactly in the portable build, to float rounding (a few 1e-8 rad)
+  // where -march=native lets the compiler contract products into FMAs differently per site.
+  CHECK(quat_angle(Tensor(pr.tq), Tensor(pr.tq)).value().cwiseAbs().maxCoeff() < 1e-6f);
   CHECK(rotation_angle(rot6d_to_matrix_rows(Tensor(pr.t6)), rot6d_to_matrix_rows(Tensor(pr.t6)))
             .value()
-            .isZero(0.0f));
+            .cwiseAbs()
+            .maxCoeff() < 1e-6f);
   CHECK_THROWS_AS(quat_angle(Tensor(pr.pq), Tensor(pr.t6)), ShapeError);
 }
 
@@ -272,8 +274,8 @@ TEST_CASE("geodesic losses: mean angle, finite gradients at zero error", "[rotat
   // At pred == target the loss is 0 and its gradient finite (the documented subgradient, 0).
   Tensor p6(pr.t6, true), pq(pr.tq, true);
   Tensor l6 = geodesic_loss_rot6d(p6, Tensor(pr.t6)), lq = geodesic_loss_quat(pq, Tensor(pr.tq));
-  CHECK(l6.item() == 0.0f);
-  CHECK(lq.item() == 0.0f);
+  CHECK(std::abs(l6.item()) < 1e-6f);  // 0, up to FMA contraction in native builds
+  CHECK(std::abs(lq.item()) < 1e-6f);
   l6.backward();
   lq.backward();
   CHECK(p6.grad().allFinite());

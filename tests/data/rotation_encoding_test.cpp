@@ -92,8 +92,9 @@ TEST_CASE("rot6d: layout, column order and names", "[rotation]") {
   const Eigen::MatrixXd e = enc->encode(a);
   const Eigen::Matrix3d r = unity_euler_to_matrix({30.0, -45.0, 120.0});
   for (int c = 0; c < 3; ++c) {
-    CHECK(e(0, 6 + c) == r(c, 0));
-    CHECK(e(0, 9 + c) == r(c, 1));
+    // the same product, to rounding (a native build may contract it into FMAs differently)
+    CHECK(e(0, 6 + c) == Approx(r(c, 0)).margin(1e-14));
+    CHECK(e(0, 9 + c) == Approx(r(c, 1)).margin(1e-14));
   }
   CHECK(e(0, 0) == 1.0);  // identity joint 0: columns e_x, e_y
   CHECK(e(0, 4) == 1.0);
