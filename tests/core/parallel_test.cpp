@@ -2,8 +2,11 @@
 // and the same values (to float rounding) as one thread.
 #include <catch2/catch.hpp>
 
+#include <vector>
+
 #include "handretarget/core/ops/elementwise.h"
 #include "handretarget/core/ops/matmul.h"
+#include "handretarget/core/ops/norm.h"
 #include "handretarget/core/ops/reduce.h"
 #include "handretarget/core/parallel.h"
 #include "support/gradcheck.h"
@@ -66,6 +69,29 @@ TEST_CASE("linear_leaky_relu: two threads are deterministic and agree with one",
   CHECK(a.dx.isApprox(one.dx, 1e-6f));
   CHECK(a.dw.isApprox(one.dw, 1e-6f));
   CHECK(a.db.isApprox(one.db, 1e-6f));
+}
+
+TEST_CASE("batch_norm split by feature columns: two threads equal one exactly, gradients check", "[core][parallel][grad]") {
+  Rng rng(5);
+  const Matrix x = random_matrix(64, 48, rng), gamma = random_matrix(1, 48, rng, 0.5, 1.5),
+               beta = random_matrix(1, 48, rng), up = random_matrix(64, 48, rng);
+  const auto run = [&](bool training) {
+    Matrix rm = Matrix::Zero(1, 48), rv = Matrix::Ones(1, 48);
+    Tensor tx(x, true), tg(gamma, true), tb(beta, true);
+    Tensor y = batch_norm(tx, tg, tb, rm, rv, training, 0.1f, 1e-5f);
+    sum(mul(y, Tensor(up))).backward();
+    return std::vector<Matrix>{y.value(), tx.grad(), tg.grad(), tb.grad(), rm, rv};
+  };
+  for (const bool training : {true, false}) {
+    const std::vector<Matrix> one = run(training);
+    ScopedThreads two(2);
+    const std::vector<Matrix> split = run(training);
+    for (std::size_t i = 0; i < one.size(); ++i) CHECK(split[i] == one[i]);  // per-column arithmetic
+    Matrix rm = Matrix::Zero(1, 40), rv = Matrix::Ones(1, 40);
+    check_gradients(
+        [&](const Inputs& in) { return batch_norm(in[0], in[1], in[2], rm, rv, training, 0.1f, 1e-5f); },
+        {random_matrix(6, 40, rng), random_matrix(1, 40, rng, 0.5, 1.5), random_matrix(1, 40, rng)});
+  }
 }
 
 TEST_CASE("linear_leaky_relu: values and gradients, fused equals unfused", "[core][grad]") {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/parallel.h"
 
 namespace handretarget {
 
@@ -23,47 +24,71 @@ Tensor batch_norm(const Tensor& x, const Tensor& gamma, const Tensor& beta, Matr
     throw_shape_error("batch_norm", "x", x.shape(), "running_mean", {running_mean.rows(), running_mean.cols()},
                       "running stats must be [1,c]");
   }
-  RowVector mu;
-  RowVector var;
-  if (training) {
-    if (n < 2) {
-      throw ShapeError("batch_norm: training needs at least 2 rows per batch, got " +
-                       std::to_string(n) + " (as PyTorch's BatchNorm1d)");
-    }
-    mu = x.value().colwise().mean();
-    var = (x.value().rowwise() - mu).array().square().colwise().mean().matrix();
-    const float unbias = static_cast<float>(n) / static_cast<float>(n - 1);
-    running_mean.row(0) = (1.0f - momentum) * running_mean.row(0) + momentum * mu;
-    running_var.row(0) = (1.0f - momentum) * running_var.row(0) + (momentum * unbias) * var;
-  } else {
-    mu = running_mean.row(0);
-    var = running_var.row(0);
+  if (training && n < 2) {
+    throw ShapeError("batch_norm: training needs at least 2 rows per batch, got " + std::to_string(n) +
+                     " (as PyTorch's BatchNorm1d)");
   }
-  auto rstd = std::make_shared<RowVector>((var.array() + eps).rsqrt().matrix());
-  auto xhat = std::make_shared<Matrix>(
-      ((x.value().rowwise() - mu).array().rowwise() * rstd->array()).matrix());
-  Matrix out = (xhat->array().rowwise() * gamma.value().row(0).array()).rowwise() +
-               beta.value().row(0).array();
+  // Every statistic is per feature column, so forward and backward split by columns over the
+  // scope's threads; each column's arithmetic is the same whatever the split.
+  auto rstd = std::make_shared<RowVector>(c);
+  auto xhat = std::make_shared<Matrix>(n, c);
+  Matrix out(n, c);
+  const float unbias = static_cast<float>(n) / static_cast<float>(n > 1 ? n - 1 : 1);
+  parallel_ranges(c, 16, [&](long c0, long c1) {
+    const long w = c1 - c0;
+    const auto xs = x.value().middleCols(c0, w);
+    RowVector mu, var;
+    if (training) {
+      mu = xs.colwise().mean();
+      var = (xs.rowwise() - mu).array().square().colwise().mean().matrix();
+      auto rm = running_mean.row(0).segment(c0, w);
+      auto rv = running_var.row(0).segment(c0, w);
+      rm = (1.0f - momentum) * rm + momentum * mu;
+      rv = (1.0f - momentum) * rv + (momentum * unbias) * var;
+    } else {
+      mu = running_mean.row(0).segment(c0, w);
+      var = running_var.row(0).segment(c0, w);
+    }
+    auto rs = rstd->segment(c0, w);
+    rs = (var.array() + eps).rsqrt().matrix();
+    auto xh = xhat->middleCols(c0, w);
+    xh = ((xs.rowwise() - mu).array().rowwise() * rs.array()).matrix();
+    out.middleCols(c0, w) = ((xh.array().rowwise() * gamma.value().row(0).segment(c0, w).array()).rowwise() +
+                             beta.value().row(0).segment(c0, w).array())
+                                .matrix();
+  });
   return Tensor::make_result(
       "batch_norm", std::move(out), {x, gamma, beta},
       [xhat, rstd, training](Inputs& in, const Matrix& g) {
-        const Matrix& gam = in[1].value();
-        if (in[1].requires_grad()) in[1].accumulate_grad(g.cwiseProduct(*xhat).colwise().sum());
-        if (in[2].requires_grad()) in[2].accumulate_grad(g.colwise().sum());
-        if (!in[0].requires_grad()) return;
-        Matrix dxhat = g.array().rowwise() * gam.row(0).array();
-        if (training) {
-          // dx = rstd/N * (N dxhat - sum(dxhat) - xhat * sum(dxhat * xhat)), the batch statistics'
-          // own dependence on x included.
-          const float inv_n = 1.0f / static_cast<float>(g.rows());
-          const RowVector s1 = dxhat.colwise().sum();
-          const RowVector s2 = dxhat.cwiseProduct(*xhat).colwise().sum();
-          Matrix dx = dxhat - (xhat->array().rowwise() * (s2 * inv_n).array()).matrix();
-          dx.rowwise() -= s1 * inv_n;
-          in[0].accumulate_grad((dx.array().rowwise() * rstd->array()).matrix());
-        } else {
-          in[0].accumulate_grad((dxhat.array().rowwise() * rstd->array()).matrix());
-        }
+        const Index rows = g.rows(), cols = g.cols();
+        const bool need_x = in[0].requires_grad();
+        RowVector dgamma(in[1].requires_grad() ? cols : 0), dbeta(in[2].requires_grad() ? cols : 0);
+        Matrix dx(need_x ? rows : 0, need_x ? cols : 0);
+        const float inv_n = 1.0f / static_cast<float>(rows);
+        parallel_ranges(cols, 16, [&](long c0, long c1) {
+          const long w = c1 - c0;
+          const auto gs = g.middleCols(c0, w);
+          const auto xh = xhat->middleCols(c0, w);
+          if (dgamma.size() > 0) dgamma.segment(c0, w) = gs.cwiseProduct(xh).colwise().sum();
+          if (dbeta.size() > 0) dbeta.segment(c0, w) = gs.colwise().sum();
+          if (!need_x) return;
+          const auto gam = in[1].value().row(0).segment(c0, w);
+          const auto rs = rstd->segment(c0, w);
+          auto d = dx.middleCols(c0, w);
+          d = (gs.array().rowwise() * gam.array()).matrix();  // dxhat
+          if (training) {
+            // dx = rstd/N * (N dxhat - sum(dxhat) - xhat * sum(dxhat * xhat)), the batch
+            // statistics' own dependence on x included.
+            const RowVector s1 = d.colwise().sum();
+            const RowVector s2 = d.cwiseProduct(xh).colwise().sum();
+            d -= (xh.array().rowwise() * (s2 * inv_n).array()).matrix();
+            d.rowwise() -= s1 * inv_n;
+          }
+          d.array().rowwise() *= rs.array();
+        });
+        if (dgamma.size() > 0) in[1].accumulate_grad(dgamma);
+        if (dbeta.size() > 0) in[2].accumulate_grad(dbeta);
+        if (need_x) in[0].accumulate_grad(dx);
       });
 }
 
