@@ -2,8 +2,10 @@
 // and the same values (to float rounding) as one thread.
 #include <catch2/catch.hpp>
 
+#include <utility>
 #include <vector>
 
+#include "handretarget/core/ops/activation.h"
 #include "handretarget/core/ops/elementwise.h"
 #include "handretarget/core/ops/matmul.h"
 #include "handretarget/core/ops/norm.h"
@@ -92,6 +94,27 @@ TEST_CASE("batch_norm split by feature columns: two threads equal one exactly, g
         [&](const Inputs& in) { return batch_norm(in[0], in[1], in[2], rm, rv, training, 0.1f, 1e-5f); },
         {random_matrix(6, 40, rng), random_matrix(1, 40, rng, 0.5, 1.5), random_matrix(1, 40, rng)});
   }
+}
+
+TEST_CASE("gelu split by rows: two threads deterministic, equal to one to rounding, gradient checks", "[core][parallel][grad]") {
+  Rng rng(6);
+  const Matrix x = random_matrix(70, 33, rng, -3.0, 3.0), up = random_matrix(70, 33, rng);
+  const auto run = [&] {
+    Tensor tx(x, true);
+    Tensor y = gelu(tx);
+    sum(mul(y, Tensor(up))).backward();
+    return std::pair<Matrix, Matrix>{y.value(), tx.grad()};
+  };
+  const auto one = run();
+  ScopedThreads two(2);
+  const auto split = run(), again = run();
+  CHECK(split.first == again.first);
+  CHECK(split.second == again.second);
+  // A block that starts off a SIMD boundary (33 columns) takes Eigen's scalar erf/exp for a few
+  // entries where one thread took the packet versions: equal to a few ulp, not bit for bit.
+  CHECK(split.first.isApprox(one.first, 1e-6f));
+  CHECK(split.second.isApprox(one.second, 1e-6f));
+  check_gradients([](const Inputs& in) { return gelu(in[0]); }, {random_matrix(20, 7, rng)});
 }
 
 TEST_CASE("linear_leaky_relu: values and gradients, fused equals unfused", "[core][grad]") {
