@@ -58,7 +58,7 @@ def context_table(d):
                 # gives the geodesic figures for runs that predate them
                 e = load(d, f"eval-ctx-{model}-{split}-T{t}") if split == "byfile" else None
                 g = e if e is not None else m
-                geod = f"{g['geod_deg']:.3f}" if g.get("geod_deg") is not None else "–"
+                geod = f"{g['geod_deg']:.3f}" if split == "byfile" and g.get("geod_deg") is not None else "–"
                 if split == "random":
                     sm = esm = "n/a (random rows)"
                 else:
@@ -70,9 +70,25 @@ def context_table(d):
     print()
 
 
+def context_per_joint(d, split):
+    runs = [(f"{m} T={t}", load(d, f"ctx-{m}-{split}-T{t}")) for m in ("fcnn", "transformer") for t in (1, 4, 8)]
+    runs = [(n, r) for n, r in runs if r is not None]
+    if not runs:
+        return
+    print("| angle | " + " | ".join(n for n, _ in runs) + " |")
+    print("|---|" + "---|" * len(runs))
+    for i, e in enumerate(runs[0][1]["mae_deg_per_joint"]):
+        print(f"| {e['joint']} | " + " | ".join(f"{r['mae_deg_per_joint'][i]['mae_deg']:.2f}" for _, r in runs) + " |")
+    print()
+
+
 if __name__ == "__main__":
     d = sys.argv[1] if len(sys.argv) > 1 else "build/results"
     print("### Published settings, random split\n")
     main_table(d)
     print("### Temporal context\n")
     context_table(d)
+    print("#### Per-angle MAE (deg), by file\n")
+    context_per_joint(d, "byfile")
+    print("#### Per-angle MAE (deg), random split\n")
+    context_per_joint(d, "random")
