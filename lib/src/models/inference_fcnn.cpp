@@ -1,17 +1,18 @@
 // The FCNN's inference plan: eval-mode BatchNorm folded into the next dense layer, Dropout gone,
-// bias and LeakyReLU applied in place, two preallocated ping-pong buffers per workspace.
+// each layer a packed matrix-vector product with bias and LeakyReLU applied before the store
+// (inference_matvec.h), two preallocated ping-pong buffers per workspace.
 #include "inference_plans.h"
 
 #include <algorithm>
 #include <vector>
 
-#include "inference_kernels.h"
+#include "inference_matvec.h"
 
 namespace handretarget {
 
 namespace {
 
-using inference::Dense;
+using inference::PackedDense;
 
 class FcnnPlan : public InferencePlan {
  public:
@@ -21,14 +22,16 @@ class FcnnPlan : public InferencePlan {
     // W (a*s + t) + b = (W diag(s)) a + (W t + b), so it folds into that layer's weights.
     Eigen::VectorXf s, t;  // pending affine from the previous block (empty: none)
     auto fold = [&](const Linear& lin) {
-      Dense d(lin.weight().value(), lin.bias().defined() ? lin.bias().value() : Matrix());
+      Matrix w = lin.weight().value();
+      Eigen::VectorXf b = lin.bias().defined() ? Eigen::VectorXf(lin.bias().value().transpose())
+                                               : Eigen::VectorXf::Zero(w.rows());
       if (s.size() != 0) {
-        d.b.noalias() += d.w * t;
-        d.w = d.w * s.asDiagonal();
+        b.noalias() += w * t;
+        w = w * s.asDiagonal();
         s.resize(0);
         t.resize(0);
       }
-      return d;
+      return PackedDense(w, b.data());
     };
     for (const Fcnn::Block& b : m.blocks()) {
       layers_.push_back(fold(*b.linear));
@@ -41,10 +44,10 @@ class FcnnPlan : public InferencePlan {
              bn.running_mean().row(0).transpose().array() * s.array())
                 .matrix();
       }
-      width_ = std::max(width_, layers_.back().out());
+      width_ = std::max(width_, layers_.back().out);
     }
     layers_.push_back(fold(m.output_layer()));
-    out_ = layers_.back().out();
+    out_ = layers_.back().out;
     width_ = std::max(width_, out_);
   }
 
@@ -66,18 +69,17 @@ class FcnnPlan : public InferencePlan {
     float* spare = buf.b.data();
     const std::size_t hidden = layers_.size() - 1;
     for (std::size_t i = 0; i < hidden; ++i) {
-      layers_[i].run(cur, next);
-      inference::leaky_relu_inplace(next, layers_[i].out(), slope_);
+      inference::dense(layers_[i], cur, next, nullptr, inference::Act::leaky_relu, slope_);
       cur = next;
       std::swap(next, spare);
     }
-    layers_.back().run(cur, y);
+    inference::dense(layers_.back(), cur, y);
   }
 
  private:
   Index in_ = 0, out_ = 0, width_ = 0;
   float slope_ = 0.01f;
-  std::vector<Dense> layers_;
+  std::vector<PackedDense> layers_;
 };
 
 }  // namespace

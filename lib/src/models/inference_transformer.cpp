@@ -6,21 +6,29 @@
 //   W = Wo Wv, b = Wo bv + bo.
 // - T > 1: only the newest frame's output reaches the heads, so the last encoder layer computes
 //   its query, attention, feed-forward and norms for that row alone (keys and values for all).
-// Every buffer lives in the workspace, sized for T at construction.
+// Every buffer lives in the workspace, sized for T at construction. Dense layers are packed
+// matrix-vector products (inference_matvec.h) that add the bias and the residual of the post-norm
+// sublayers before the store.
 #include <cmath>
 #include <vector>
 
 #include "inference_kernels.h"
+#include "inference_matvec.h"
 #include "inference_plans.h"
 
 namespace handretarget {
 
 namespace {
 
-using inference::Dense;
+using inference::dense;
+using inference::dense_rows;
+using Dense = inference::PackedDense;
 
+Dense dense_of(const Matrix& w, const Matrix& b) {
+  return Dense(w, b.size() ? b.data() : nullptr);  // b: [1, out]
+}
 Dense dense_of(const Linear& l) {
-  return Dense(l.weight().value(), l.bias().defined() ? l.bias().value() : Matrix());
+  return dense_of(l.weight().value(), l.bias().defined() ? l.bias().value() : Matrix());
 }
 
 struct Norm {
@@ -62,18 +70,18 @@ class TransformerPlan : public InferencePlan {
       if (seq_ == 1) {
         const Matrix w = wo * a.wv().value();
         const Matrix b = a.bv().value() * wo.transpose() + a.out_proj().bias().value();
-        p.vo = Dense(w, b);
+        p.vo = dense_of(w, b);
       } else {
-        p.q = Dense(a.wq().value(), a.bq().value());
-        p.k = Dense(a.wk().value(), a.bk().value());
-        p.v = Dense(a.wv().value(), a.bv().value());
+        p.q = dense_of(a.wq().value(), a.bq().value());
+        p.k = dense_of(a.wk().value(), a.bk().value());
+        p.v = dense_of(a.wv().value(), a.bv().value());
         p.o = dense_of(a.out_proj());
       }
       p.ff1 = dense_of(l->linear1());
       p.ff2 = dense_of(l->linear2());
       p.norm1 = Norm(l->norm1());
       p.norm2 = Norm(l->norm2());
-      ff_ = std::max(ff_, p.ff1.out());
+      ff_ = std::max(ff_, p.ff1.out);
       layers_.push_back(std::move(p));
     }
     // All heads' first layers read the same row: stack them into one [sum hidden, D] layer.
@@ -89,8 +97,8 @@ class TransformerPlan : public InferencePlan {
       heads2_.push_back(dense_of(h->fc2));
       at += n;
     }
-    heads1_ = Dense(w1, b1);
-    for (const Dense& h : heads2_) concat_ += h.out();
+    heads1_ = dense_of(w1, b1);
+    for (const Dense& h : heads2_) concat_ += h.out;
     if (m.synergy() != nullptr) synergy_ = dense_of(*m.synergy());
   }
 
@@ -110,9 +118,9 @@ class TransformerPlan : public InferencePlan {
     b->v.resize(seq_, d_);
     b->att.resize(seq_, d_);
     b->ff.resize(seq_, std::max<Index>(ff_, 1));
-    b->e.resize(seq_, embed1_.out());
+    b->e.resize(seq_, embed1_.out);
     b->p.resize(seq_);
-    b->head_hidden.resize(heads1_.out());
+    b->head_hidden.resize(heads1_.out);
     b->concat.resize(concat_);
     return b;
   }
@@ -121,9 +129,9 @@ class TransformerPlan : public InferencePlan {
     auto& b = static_cast<Buffers&>(ws);
     const Index t_all = seq_;
     // Embedding, per frame, then positions.
-    embed1_.run_rows(x, t_all, b.e.data());
+    dense_rows(embed1_, x, t_all, embed1_.in, b.e.data(), embed1_.out);
     inference::gelu_inplace(b.e.data(), b.e.size());
-    embed2_.run_rows(b.e.data(), t_all, b.x.data());
+    dense_rows(embed2_, b.e.data(), t_all, embed2_.in, b.x.data(), d_);
     embed_norm_.run_rows(b.x.data(), t_all);
     b.x += positions_;
     Index rows = t_all;  // rows of b.x still needed
@@ -134,33 +142,32 @@ class TransformerPlan : public InferencePlan {
       const Index first = last ? rows - 1 : 0;
       const Index n = rows - first;
       float* xr = b.x.data() + first * d_;
+      // h = norm1(x + attn(x)) in b.att; x = norm2(h + ff2(gelu(ff1(h)))) in b.x rows 0..n-1.
       if (seq_ == 1) {
-        l.vo.run(xr, b.att.data());
+        dense(l.vo, xr, b.att.data(), xr);
       } else {
         attention(l, b, rows, first);
-        l.o.run_rows(b.h.data(), n, b.att.data());
+        dense_rows(l.o, b.h.data(), n, d_, b.att.data(), d_, xr, d_);
       }
-      // h = norm1(x + a); x = norm2(h + ff2(gelu(ff1(h))))
-      b.h.topRows(n) = Eigen::Map<const Matrix>(xr, n, d_) + b.att.topRows(n);
-      l.norm1.run_rows(b.h.data(), n);
-      l.ff1.run_rows(b.h.data(), n, b.ff.data());
-      inference::gelu_inplace(b.ff.data(), n * l.ff1.out());
-      l.ff2.run_rows(b.ff.data(), n, b.att.data());
-      b.x.topRows(n) = b.h.topRows(n) + b.att.topRows(n);
+      l.norm1.run_rows(b.att.data(), n);
+      const Index ff = l.ff1.out;
+      dense_rows(l.ff1, b.att.data(), n, d_, b.ff.data(), ff);
+      inference::gelu_inplace(b.ff.data(), n * ff);
+      dense_rows(l.ff2, b.ff.data(), n, ff, b.x.data(), d_, b.att.data(), d_);
       l.norm2.run_rows(b.x.data(), n);
       rows = n;
     }
     // b.x row rows-1 is the newest frame's encoding.
     const float* top = b.x.data() + (rows - 1) * d_;
-    heads1_.run(top, b.head_hidden.data());
+    dense(heads1_, top, b.head_hidden.data());
     inference::gelu_inplace(b.head_hidden.data(), b.head_hidden.size());
-    float* cat = synergy_.out() > 0 ? b.concat.data() : y;
+    float* cat = synergy_.out > 0 ? b.concat.data() : y;
     Index at = 0;
     for (std::size_t f = 0; f < heads2_.size(); ++f) {
-      heads2_[f].run(b.head_hidden.data() + head_rows_[f], cat + at);
-      at += heads2_[f].out();
+      dense(heads2_[f], b.head_hidden.data() + head_rows_[f], cat + at);
+      at += heads2_[f].out;
     }
-    if (synergy_.out() > 0) synergy_.run(cat, y);
+    if (synergy_.out > 0) dense(synergy_, cat, y);
   }
 
  private:
@@ -168,9 +175,9 @@ class TransformerPlan : public InferencePlan {
   // per-head outputs (before out_proj) to b.h rows 0..rows-first-1.
   void attention(const Layer& l, Buffers& b, Index rows, Index first) const {
     const Index n = rows - first;
-    l.k.run_rows(b.x.data(), rows, b.k.data());
-    l.v.run_rows(b.x.data(), rows, b.v.data());
-    l.q.run_rows(b.x.data() + first * d_, n, b.q.data());
+    dense_rows(l.k, b.x.data(), rows, d_, b.k.data(), d_);
+    dense_rows(l.v, b.x.data(), rows, d_, b.v.data(), d_);
+    dense_rows(l.q, b.x.data() + first * d_, n, d_, b.q.data(), d_);
     const Index dh = d_ / heads_;
     const float scale = 1.0f / std::sqrt(static_cast<float>(dh));
     for (Index i = 0; i < n; ++i) {
@@ -196,7 +203,7 @@ class TransformerPlan : public InferencePlan {
   Dense heads1_;
   std::vector<Index> head_rows_;
   std::vector<Dense> heads2_;
-  Dense synergy_;  // out() == 0: none
+  Dense synergy_;  // out == 0: none
 };
 
 }  // namespace

@@ -1,0 +1,272 @@
+// Packed dense layers for single-sample inference (private to lib/src/models; the tests include
+// it to check every kernel against a plain reference).
+//
+// Why not Eigen's GEMV: at one sample a plan is a chain of matrix-vector products whose weights
+// (~0.7 MB for the FCNN) sit in L2, so the time is the rate at which the weights stream in.
+// PackedDense stores W [out, in] as panels of kPanel = 16 outputs: panel p is the in x 16 block
+// W[16p .. 16p+15, :] transposed, i.e. for each input j the 16 weights of those outputs side by
+// side (rows past out are zero). One layer is then a single contiguous stream; for each input
+// one 64-byte load meets one broadcast of x[j] in an FMA, and several partial sums over
+// interleaved inputs (kSplit) keep independent FMA chains in flight. Bias, a residual add and
+// LeakyReLU are applied to the 16 sums before the store, so the output is written once.
+//
+// The kernel is written once (dense_rows) over a small SIMD interface; the interfaces are
+// Avx512 (__AVX512F__), Avx2 (__AVX2__ and __FMA__) and Portable (plain loops over 16 floats,
+// which the compiler vectorises for whatever it targets, SSE2 on plain x86-64). Native is the
+// widest one the compiler was told it may use. Results depend on the interface only through
+// float rounding of the reordered sums; a given build is deterministic (fixed summation order,
+// no threads, no runtime dispatch). Nothing here allocates after construction.
+#pragma once
+
+#include <algorithm>
+#include <cstring>
+#include <type_traits>
+
+#include <Eigen/Core>
+
+#if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
+#include <immintrin.h>
+#endif
+
+#include "handretarget/core/tensor.h"
+
+namespace handretarget::inference {
+
+inline constexpr Index kPanel = 16;
+
+enum class Act { none, leaky_relu };
+
+namespace simd {
+
+// Plain C++ over 16 floats. Two partial sums at one row (the 16-float vectors already take
+// 4 SSE registers each).
+struct Portable {
+  static constexpr const char* name = "portable";
+  static constexpr int kSplit1 = 2;    // partial sums when one row is computed
+  static constexpr int kRowBlock = 2;  // rows sharing each weight load when several are
+  static constexpr int kSplitRows = 1;
+  struct V {
+    float v[kPanel];
+  };
+  static V zero() {
+    V r;
+    for (Index i = 0; i < kPanel; ++i) r.v[i] = 0.0f;
+    return r;
+  }
+  static V load(const float* p) {
+    V r;
+    std::memcpy(r.v, p, sizeof r.v);
+    return r;
+  }
+  static V load_n(const float* p, Index n) {
+    V r = zero();
+    std::memcpy(r.v, p, sizeof(float) * static_cast<std::size_t>(n));
+    return r;
+  }
+  static V fma(const V& w, float x, V acc) {
+    for (Index i = 0; i < kPanel; ++i) acc.v[i] += w.v[i] * x;
+    return acc;
+  }
+  static V add(V a, const V& b) {
+    for (Index i = 0; i < kPanel; ++i) a.v[i] += b.v[i];
+    return a;
+  }
+  static V leaky_relu(V a, float slope) {
+    for (Index i = 0; i < kPanel; ++i) a.v[i] = a.v[i] > 0.0f ? a.v[i] : a.v[i] * slope;
+    return a;
+  }
+  static void store_n(float* p, const V& a, Index n) {
+    std::memcpy(p, a.v, sizeof(float) * static_cast<std::size_t>(n));
+  }
+};
+
+#if defined(__AVX2__) && defined(__FMA__)
+// One panel row is two 8-float registers.
+struct Avx2 {
+  static constexpr const char* name = "avx2";
+  static constexpr int kSplit1 = 4;
+  static constexpr int kRowBlock = 2;
+  static constexpr int kSplitRows = 2;
+  struct V {
+    __m256 lo, hi;
+  };
+  static V zero() { return {_mm256_setzero_ps(), _mm256_setzero_ps()}; }
+  static V load(const float* p) { return {_mm256_loadu_ps(p), _mm256_loadu_ps(p + 8)}; }
+  static V load_n(const float* p, Index n) {
+    if (n == kPanel) return load(p);
+    alignas(32) float t[kPanel] = {};
+    std::memcpy(t, p, sizeof(float) * static_cast<std::size_t>(n));
+    return load(t);
+  }
+  static V fma(const V& w, float x, const V& acc) {
+    const __m256 b = _mm256_set1_ps(x);
+    return {_mm256_fmadd_ps(w.lo, b, acc.lo), _mm256_fmadd_ps(w.hi, b, acc.hi)};
+  }
+  static V add(const V& a, const V& b) {
+    return {_mm256_add_ps(a.lo, b.lo), _mm256_add_ps(a.hi, b.hi)};
+  }
+  static __m256 leaky8(__m256 a, __m256 s) {
+    const __m256 pos = _mm256_cmp_ps(a, _mm256_setzero_ps(), _CMP_GT_OQ);
+    return _mm256_blendv_ps(_mm256_mul_ps(a, s), a, pos);
+  }
+  static V leaky_relu(const V& a, float slope) {
+    const __m256 s = _mm256_set1_ps(slope);
+    return {leaky8(a.lo, s), leaky8(a.hi, s)};
+  }
+  static void store_n(float* p, const V& a, Index n) {
+    if (n == kPanel) {
+      _mm256_storeu_ps(p, a.lo);
+      _mm256_storeu_ps(p + 8, a.hi);
+      return;
+    }
+    alignas(32) float t[kPanel];
+    _mm256_store_ps(t, a.lo);
+    _mm256_store_ps(t + 8, a.hi);
+    std::memcpy(p, t, sizeof(float) * static_cast<std::size_t>(n));
+  }
+};
+#endif
+
+#if defined(__AVX512F__)
+// One panel row is one register; the last panel of a layer uses masked loads and stores.
+struct Avx512 {
+  static constexpr const char* name = "avx512";
+  static constexpr int kSplit1 = 8;
+  static constexpr int kRowBlock = 4;
+  static constexpr int kSplitRows = 2;
+  using V = __m512;
+  static __mmask16 mask(Index n) { return static_cast<__mmask16>((1u << n) - 1u); }
+  static V zero() { return _mm512_setzero_ps(); }
+  static V load(const float* p) { return _mm512_loadu_ps(p); }
+  static V load_n(const float* p, Index n) {
+    return n == kPanel ? _mm512_loadu_ps(p) : _mm512_maskz_loadu_ps(mask(n), p);
+  }
+  static V fma(V w, float x, V acc) { return _mm512_fmadd_ps(w, _mm512_set1_ps(x), acc); }
+  static V add(V a, V b) { return _mm512_add_ps(a, b); }
+  static V leaky_relu(V a, float slope) {
+    const __mmask16 pos = _mm512_cmp_ps_mask(a, _mm512_setzero_ps(), _CMP_GT_OQ);
+    return _mm512_mask_blend_ps(pos, _mm512_mul_ps(a, _mm512_set1_ps(slope)), a);
+  }
+  static void store_n(float* p, V a, Index n) {
+    if (n == kPanel)
+      _mm512_storeu_ps(p, a);
+    else
+      _mm512_mask_storeu_ps(p, mask(n), a);
+  }
+};
+using Native = Avx512;
+#elif defined(__AVX2__) && defined(__FMA__)
+using Native = Avx2;
+#else
+using Native = Portable;
+#endif
+
+}  // namespace simd
+
+// W [out, in] and b [out] in panel layout (see the top of this file).
+struct PackedDense {
+  Index in = 0, out = 0;
+  Eigen::VectorXf w;  // panels() * in * kPanel
+  Eigen::VectorXf b;  // panels() * kPanel, zero past out
+
+  PackedDense() = default;
+  // weight: [out, in] row-major; bias: out floats, or nullptr for none.
+  PackedDense(const Matrix& weight, const float* bias) : in(weight.cols()), out(weight.rows()) {
+    w = Eigen::VectorXf::Zero(panels() * in * kPanel);
+    b = Eigen::VectorXf::Zero(panels() * kPanel);
+    for (Index o = 0; o < out; ++o) {
+      const Index p = o / kPanel, lane = o % kPanel;
+      for (Index j = 0; j < in; ++j) w(p * in * kPanel + j * kPanel + lane) = weight(o, j);
+      if (bias != nullptr) b(o) = bias[o];
+    }
+  }
+  Index panels() const { return (out + kPanel - 1) / kPanel; }
+};
+
+namespace detail {
+
+// Rows R of x (stride xs) against one panel of in inputs, with K partial sums per row over
+// inputs j = k mod K, summed pairwise at the end.
+template <class S, int R, int K>
+inline void panel_sums(const float* w, Index in, const float* x, Index xs, typename S::V (&out)[R]) {
+  using V = typename S::V;
+  V acc[R][K];
+  for (int r = 0; r < R; ++r)
+    for (int k = 0; k < K; ++k) acc[r][k] = S::zero();
+  Index j = 0;
+  for (; j + K <= in; j += K) {
+    for (int k = 0; k < K; ++k) {
+      const V wk = S::load(w + (j + k) * kPanel);
+      for (int r = 0; r < R; ++r) acc[r][k] = S::fma(wk, x[r * xs + j + k], acc[r][k]);
+    }
+  }
+  for (; j < in; ++j) {
+    const V wj = S::load(w + j * kPanel);
+    for (int r = 0; r < R; ++r) acc[r][0] = S::fma(wj, x[r * xs + j], acc[r][0]);
+  }
+  for (int step = 1; step < K; step *= 2)
+    for (int k = 0; k + step < K; k += 2 * step)
+      for (int r = 0; r < R; ++r) acc[r][k] = S::add(acc[r][k], acc[r][k + step]);
+  for (int r = 0; r < R; ++r) out[r] = acc[r][0];
+}
+
+template <class S, int R, int K>
+inline void dense_block(const PackedDense& d, const float* x, Index xs, float* y, Index ys,
+                        const float* res, Index rs, Act act, float slope) {
+  using V = typename S::V;
+  const Index panel_floats = d.in * kPanel;
+  for (Index p = 0; p < d.panels(); ++p) {
+    const Index o = p * kPanel, n = std::min(kPanel, d.out - o);
+    V sums[R];
+    panel_sums<S, R, K>(d.w.data() + p * panel_floats, d.in, x, xs, sums);
+    const V bias = S::load(d.b.data() + o);
+    for (int r = 0; r < R; ++r) {
+      V v = S::add(sums[r], bias);
+      if (res != nullptr) v = S::add(v, S::load_n(res + r * rs + o, n));
+      if (act == Act::leaky_relu) v = S::leaky_relu(v, slope);
+      S::store_n(y + r * ys + o, v, n);
+    }
+  }
+}
+
+}  // namespace detail
+
+// For each of rows rows t: y_t = act(W x_t + b [+ res_t]), x_t = x + t*xs (d.in floats),
+// y_t = y + t*ys and res_t = res + t*rs (d.out floats each; res may be nullptr). y must not
+// overlap x; it may be res only if ys == rs (each output is read before it is written).
+template <class S = simd::Native>
+inline void dense_rows(const PackedDense& d, const float* x, Index rows, Index xs, float* y,
+                       Index ys, const float* res = nullptr, Index rs = 0, Act act = Act::none,
+                       float slope = 0.0f) {
+  if (rows == 1) {
+    detail::dense_block<S, 1, S::kSplit1>(d, x, xs, y, ys, res, rs, act, slope);
+    return;
+  }
+  constexpr int B = S::kRowBlock;
+  static_assert(B >= 1 && B <= 4);
+  Index t = 0;
+  for (; t + B <= rows; t += B)
+    detail::dense_block<S, B, S::kSplitRows>(d, x + t * xs, xs, y + t * ys, ys,
+                                             res ? res + t * rs : nullptr, rs, act, slope);
+  // Fewer than B rows left.
+  const auto tail = [&](auto r_const) {
+    constexpr int R = decltype(r_const)::value;
+    detail::dense_block<S, R, S::kSplitRows>(d, x + t * xs, xs, y + t * ys, ys,
+                                             res ? res + t * rs : nullptr, rs, act, slope);
+  };
+  switch (rows - t) {
+    case 1: tail(std::integral_constant<int, 1>{}); break;
+    case 2: if constexpr (B > 2) tail(std::integral_constant<int, 2>{}); break;
+    case 3: if constexpr (B > 3) tail(std::integral_constant<int, 3>{}); break;
+    default: break;
+  }
+}
+
+// One row.
+template <class S = simd::Native>
+inline void dense(const PackedDense& d, const float* x, float* y, const float* res = nullptr,
+                  Act act = Act::none, float slope = 0.0f) {
+  dense_rows<S>(d, x, 1, d.in, y, d.out, res, d.out, act, slope);
+}
+
+}  // namespace handretarget::inference
