@@ -189,6 +189,7 @@ namespace detail {
 // inputs j = k mod K, summed pairwise at the end.
 template <class S, int R, int K>
 inline void panel_sums(const float* w, Index in, const float* x, Index xs, typename S::V (&out)[R]) {
+  static_assert(K == 1 || K == 2 || K == 4 || K == 8);
   using V = typename S::V;
   V acc[R][K];
   for (int r = 0; r < R; ++r)
@@ -204,9 +205,15 @@ inline void panel_sums(const float* w, Index in, const float* x, Index xs, typen
     const V wj = S::load(w + j * kPanel);
     for (int r = 0; r < R; ++r) acc[r][0] = S::fma(wj, x[r * xs + j], acc[r][0]);
   }
-  for (int step = 1; step < K; step *= 2)
-    for (int k = 0; k + step < K; k += 2 * step)
-      for (int r = 0; r < R; ++r) acc[r][k] = S::add(acc[r][k], acc[r][k + step]);
+  // Halve K times (constant trip counts, so the sums stay in registers).
+  if constexpr (K >= 8)
+    for (int r = 0; r < R; ++r)
+      for (int k = 0; k < 4; ++k) acc[r][k] = S::add(acc[r][k], acc[r][k + 4]);
+  if constexpr (K >= 4)
+    for (int r = 0; r < R; ++r)
+      for (int k = 0; k < 2; ++k) acc[r][k] = S::add(acc[r][k], acc[r][k + 2]);
+  if constexpr (K >= 2)
+    for (int r = 0; r < R; ++r) acc[r][0] = S::add(acc[r][0], acc[r][1]);
   for (int r = 0; r < R; ++r) out[r] = acc[r][0];
 }
 
