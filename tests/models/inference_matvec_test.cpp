@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 
 #include "handretarget/core/random.h"
+#include "models/inference_kernels.h"
 #include "models/inference_matvec.h"
 
 using namespace handretarget;
@@ -19,12 +20,13 @@ namespace {
 
 struct Case {
   Index in, out, rows;
-  bool bias, residual, leaky;
+  bool bias, residual;
+  Act act;
 };
 
 template <class S>
 void check_case(const Case& c, std::uint64_t seed) {
-  CAPTURE(S::name, c.in, c.out, c.rows, c.bias, c.residual, c.leaky);
+  CAPTURE(S::name, c.in, c.out, c.rows, c.bias, c.residual, static_cast<int>(c.act));
   Rng rng(seed);
   auto u = [&] { return 2.0f * rng.uniform_float() - 1.0f; };
   Matrix w(c.out, c.in);
@@ -47,7 +49,7 @@ void check_case(const Case& c, std::uint64_t seed) {
 
   inference::dense_rows<S>(d, x.data(), c.rows, xs, y.data(), ys,
                            c.residual ? res.data() : nullptr, ys,
-                           c.leaky ? Act::leaky_relu : Act::none, slope);
+                           c.act, slope);
 
   float worst = 0.0f;
   for (Index t = 0; t < c.rows; ++t) {
@@ -62,7 +64,8 @@ void check_case(const Case& c, std::uint64_t seed) {
         sum += res[static_cast<std::size_t>(t * ys + o)];
         mag += std::abs(res[static_cast<std::size_t>(t * ys + o)]);
       }
-      if (c.leaky && !(sum > 0.0)) sum *= slope;
+      if (c.act == Act::leaky_relu && !(sum > 0.0)) sum *= slope;
+      if (c.act == Act::gelu) sum = 0.5 * sum * (1.0 + std::erf(sum / std::sqrt(2.0)));
       const float got = y[static_cast<std::size_t>(t * ys + o)];
       // float sums of in+2 terms: a few ulps of the sum of magnitudes.
       const double err = std::abs(got - sum) / std::max(1.0, mag);
@@ -84,12 +87,14 @@ void check_all() {
     for (Index out : {1, 4, 17, 64, 513})
       for (Index rows : {1, 2, 3, 4, 5, 8}) {
         if (in * out * rows > 513 * 64 * 8) continue;  // keep the largest cases few
-        check_case<S>({in, out, rows, true, false, false}, seed++);
-        check_case<S>({in, out, rows, false, true, true}, seed++);
-        check_case<S>({in, out, rows, true, true, true}, seed++);
+        check_case<S>({in, out, rows, true, false, Act::none}, seed++);
+        check_case<S>({in, out, rows, false, true, Act::leaky_relu}, seed++);
+        check_case<S>({in, out, rows, true, true, Act::leaky_relu}, seed++);
+        check_case<S>({in, out, rows, true, false, Act::gelu}, seed++);
       }
-  check_case<S>({513, 513, 1, true, false, true}, seed++);
-  check_case<S>({512, 256, 1, true, false, true}, seed++);
+  check_case<S>({513, 513, 1, true, false, Act::leaky_relu}, seed++);
+  check_case<S>({512, 256, 1, true, false, Act::leaky_relu}, seed++);
+  check_case<S>({128, 512, 1, true, false, Act::gelu}, seed++);
 }
 
 }  // namespace
@@ -134,5 +139,24 @@ TEST_CASE("Packed dense kernel: LeakyReLU keeps the training graph's select at z
         CHECK(yp[i] == want);
       }
     }
+  }
+}
+
+TEST_CASE("Packed dense kernel: fused GELU equals the separate GELU pass of the graph formula",
+          "[models][inference][matvec]") {
+  // Identity weights and zero bias: y = gelu(x) against gelu_inplace over the same floats.
+  const Index n = 37;
+  Matrix w = Matrix::Identity(n, n);
+  const PackedDense d(w, nullptr);
+  std::vector<float> x(static_cast<std::size_t>(n)), want, y(x.size()), yp(x.size());
+  for (Index i = 0; i < n; ++i) x[static_cast<std::size_t>(i)] = -6.0f + 12.0f * float(i) / float(n - 1);
+  want = x;
+  inference::gelu_inplace(want.data(), n);
+  inference::dense(d, x.data(), y.data(), nullptr, Act::gelu);
+  inference::dense<inference::simd::Portable>(d, x.data(), yp.data(), nullptr, Act::gelu);
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    CAPTURE(x[i]);
+    CHECK(y[i] == Approx(want[i]).margin(1e-7).epsilon(1e-6));
+    CHECK(yp[i] == Approx(want[i]).margin(1e-7).epsilon(1e-6));
   }
 }

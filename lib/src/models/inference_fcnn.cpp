@@ -49,6 +49,9 @@ class FcnnPlan : public InferencePlan {
     layers_.push_back(fold(m.output_layer()));
     out_ = layers_.back().out;
     width_ = std::max(width_, out_);
+    std::vector<PackedDense*> order;
+    for (PackedDense& l : layers_) order.push_back(&l);
+    arena_.pack(order);
   }
 
   Index input_size() const override { return in_; }
@@ -79,7 +82,8 @@ class FcnnPlan : public InferencePlan {
  private:
   Index in_ = 0, out_ = 0, width_ = 0;
   float slope_ = 0.01f;
-  std::vector<PackedDense> layers_;
+  std::vector<PackedDense> layers_;  // weights in arena_
+  inference::PackedArena arena_;
 };
 
 }  // namespace

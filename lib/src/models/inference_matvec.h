@@ -21,8 +21,10 @@
 #include <algorithm>
 #include <cstring>
 #include <type_traits>
+#include <vector>
 
 #include <Eigen/Core>
+#include <unsupported/Eigen/SpecialFunctions>
 
 #if defined(__AVX512F__) || (defined(__AVX2__) && defined(__FMA__))
 #include <immintrin.h>
@@ -34,7 +36,13 @@ namespace handretarget::inference {
 
 inline constexpr Index kPanel = 16;
 
-enum class Act { none, leaky_relu };
+// The activation applied to the 16 sums before the store: LeakyReLU with a slope (PyTorch's
+// select x > 0 ? x : slope * x), or exact GELU 0.5 x (1 + erf(x / sqrt 2)) with Eigen's float erf,
+// the formula of core/ops/activation.cpp. Fusing GELU here lets its arithmetic overlap the loads
+// of the next panel instead of running as a separate pass after the layer.
+enum class Act { none, leaky_relu, gelu };
+
+inline constexpr float kInvSqrt2 = 0.70710678118654752f;
 
 namespace simd {
 
@@ -75,6 +83,11 @@ struct Portable {
     for (Index i = 0; i < kPanel; ++i) a.v[i] = a.v[i] > 0.0f ? a.v[i] : a.v[i] * slope;
     return a;
   }
+  static V gelu(V a) {
+    Eigen::Map<Eigen::Array<float, kPanel, 1>> m(a.v);
+    m = 0.5f * m * (1.0f + (m * kInvSqrt2).erf());
+    return a;
+  }
   static void store_n(float* p, const V& a, Index n) {
     std::memcpy(p, a.v, sizeof(float) * static_cast<std::size_t>(n));
   }
@@ -113,6 +126,12 @@ struct Avx2 {
     const __m256 s = _mm256_set1_ps(slope);
     return {leaky8(a.lo, s), leaky8(a.hi, s)};
   }
+  static __m256 gelu8(__m256 a) {
+    using namespace Eigen::internal;
+    const __m256 e = perf(pmul(a, pset1<Packet8f>(kInvSqrt2)));
+    return pmul(pmul(pset1<Packet8f>(0.5f), a), padd(pset1<Packet8f>(1.0f), e));
+  }
+  static V gelu(const V& a) { return {gelu8(a.lo), gelu8(a.hi)}; }
   static void store_n(float* p, const V& a, Index n) {
     if (n == kPanel) {
       _mm256_storeu_ps(p, a.lo);
@@ -147,6 +166,11 @@ struct Avx512 {
     const __mmask16 pos = _mm512_cmp_ps_mask(a, _mm512_setzero_ps(), _CMP_GT_OQ);
     return _mm512_mask_blend_ps(pos, _mm512_mul_ps(a, _mm512_set1_ps(slope)), a);
   }
+  static V gelu(V a) {
+    using namespace Eigen::internal;
+    const V e = perf(pmul(a, pset1<Packet16f>(kInvSqrt2)));
+    return pmul(pmul(pset1<Packet16f>(0.5f), a), padd(pset1<Packet16f>(1.0f), e));
+  }
   static void store_n(float* p, V a, Index n) {
     if (n == kPanel)
       _mm512_storeu_ps(p, a);
@@ -166,8 +190,12 @@ using Native = Portable;
 // W [out, in] and b [out] in panel layout (see the top of this file).
 struct PackedDense {
   Index in = 0, out = 0;
-  Eigen::VectorXf w;  // panels() * in * kPanel
+  Eigen::VectorXf w;  // panels() * in * kPanel, unless moved into a PackedArena
   Eigen::VectorXf b;  // panels() * kPanel, zero past out
+  const float* arena_w = nullptr;  // the weights' place in a PackedArena, if moved there
+
+  const float* weights() const { return arena_w != nullptr ? arena_w : w.data(); }
+  Index weight_floats() const { return panels() * in * kPanel; }
 
   PackedDense() = default;
   // weight: [out, in] row-major; bias: out floats, or nullptr for none.
@@ -181,6 +209,33 @@ struct PackedDense {
     }
   }
   Index panels() const { return (out + kPanel - 1) / kPanel; }
+};
+
+// The weights of a plan's layers in one buffer, in the order the plan runs them, so that one
+// inference reads one ascending stream. The layers point into the arena afterwards: it must
+// outlive them and must not be moved from.
+class PackedArena {
+ public:
+  PackedArena() = default;
+  PackedArena(const PackedArena&) = delete;
+  PackedArena& operator=(const PackedArena&) = delete;
+
+  void pack(const std::vector<PackedDense*>& layers) {
+    Index total = 0;
+    for (const PackedDense* l : layers) total += l->weight_floats();
+    buf_.resize(total);
+    Index at = 0;
+    for (PackedDense* l : layers) {
+      const Index n = l->weight_floats();  // a multiple of 16: panels stay 64-byte aligned
+      std::copy(l->weights(), l->weights() + n, buf_.data() + at);
+      l->w.resize(0);
+      l->arena_w = buf_.data() + at;
+      at += n;
+    }
+  }
+
+ private:
+  Eigen::VectorXf buf_;
 };
 
 namespace detail {
@@ -217,20 +272,29 @@ inline void panel_sums(const float* w, Index in, const float* x, Index xs, typen
   for (int r = 0; r < R; ++r) out[r] = acc[r][0];
 }
 
+// Not inlined: inlined into a large caller, GCC 12 was seen to spill the partial sums to the
+// stack inside the inner loop (a microbenchmark of the FCNN's layers ran 50% slower).
+#if defined(__GNUC__)
+#define HANDRETARGET_NOINLINE __attribute__((noinline))
+#else
+#define HANDRETARGET_NOINLINE
+#endif
+
 template <class S, int R, int K>
-inline void dense_block(const PackedDense& d, const float* x, Index xs, float* y, Index ys,
+HANDRETARGET_NOINLINE void dense_block(const PackedDense& d, const float* x, Index xs, float* y, Index ys,
                         const float* res, Index rs, Act act, float slope) {
   using V = typename S::V;
   const Index panel_floats = d.in * kPanel;
   for (Index p = 0; p < d.panels(); ++p) {
     const Index o = p * kPanel, n = std::min(kPanel, d.out - o);
     V sums[R];
-    panel_sums<S, R, K>(d.w.data() + p * panel_floats, d.in, x, xs, sums);
+    panel_sums<S, R, K>(d.weights() + p * panel_floats, d.in, x, xs, sums);
     const V bias = S::load(d.b.data() + o);
     for (int r = 0; r < R; ++r) {
       V v = S::add(sums[r], bias);
       if (res != nullptr) v = S::add(v, S::load_n(res + r * rs + o, n));
       if (act == Act::leaky_relu) v = S::leaky_relu(v, slope);
+      else if (act == Act::gelu) v = S::gelu(v);
       S::store_n(y + r * ys + o, v, n);
     }
   }

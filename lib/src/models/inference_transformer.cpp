@@ -20,6 +20,7 @@ namespace handretarget {
 
 namespace {
 
+using inference::Act;
 using inference::dense;
 using inference::dense_rows;
 using Dense = inference::PackedDense;
@@ -100,6 +101,16 @@ class TransformerPlan : public InferencePlan {
     heads1_ = dense_of(w1, b1);
     for (const Dense& h : heads2_) concat_ += h.out;
     if (m.synergy() != nullptr) synergy_ = dense_of(*m.synergy());
+    // One weight stream in the order run() reads it.
+    std::vector<Dense*> order = {&embed1_, &embed2_};
+    for (Layer& l : layers_) {
+      for (Dense* d : {&l.k, &l.v, &l.q, &l.o, &l.vo, &l.ff1, &l.ff2})
+        if (d->out > 0) order.push_back(d);
+    }
+    order.push_back(&heads1_);
+    for (Dense& h : heads2_) order.push_back(&h);
+    if (synergy_.out > 0) order.push_back(&synergy_);
+    arena_.pack(order);
   }
 
   Index input_size() const override { return frame_inputs_ * seq_; }
@@ -129,8 +140,7 @@ class TransformerPlan : public InferencePlan {
     auto& b = static_cast<Buffers&>(ws);
     const Index t_all = seq_;
     // Embedding, per frame, then positions.
-    dense_rows(embed1_, x, t_all, embed1_.in, b.e.data(), embed1_.out);
-    inference::gelu_inplace(b.e.data(), b.e.size());
+    dense_rows(embed1_, x, t_all, embed1_.in, b.e.data(), embed1_.out, nullptr, 0, Act::gelu);
     dense_rows(embed2_, b.e.data(), t_all, embed2_.in, b.x.data(), d_);
     embed_norm_.run_rows(b.x.data(), t_all);
     b.x += positions_;
@@ -151,16 +161,14 @@ class TransformerPlan : public InferencePlan {
       }
       l.norm1.run_rows(b.att.data(), n);
       const Index ff = l.ff1.out;
-      dense_rows(l.ff1, b.att.data(), n, d_, b.ff.data(), ff);
-      inference::gelu_inplace(b.ff.data(), n * ff);
+      dense_rows(l.ff1, b.att.data(), n, d_, b.ff.data(), ff, nullptr, 0, Act::gelu);
       dense_rows(l.ff2, b.ff.data(), n, ff, b.x.data(), d_, b.att.data(), d_);
       l.norm2.run_rows(b.x.data(), n);
       rows = n;
     }
     // b.x row rows-1 is the newest frame's encoding.
     const float* top = b.x.data() + (rows - 1) * d_;
-    dense(heads1_, top, b.head_hidden.data());
-    inference::gelu_inplace(b.head_hidden.data(), b.head_hidden.size());
+    dense(heads1_, top, b.head_hidden.data(), nullptr, Act::gelu);
     float* cat = synergy_.out > 0 ? b.concat.data() : y;
     Index at = 0;
     for (std::size_t f = 0; f < heads2_.size(); ++f) {
@@ -204,6 +212,7 @@ class TransformerPlan : public InferencePlan {
   std::vector<Index> head_rows_;
   std::vector<Dense> heads2_;
   Dense synergy_;  // out == 0: none
+  inference::PackedArena arena_;  // every layer's weights
 };
 
 }  // namespace
