@@ -26,7 +26,7 @@ struct Case {
 
 template <class S>
 void check_case(const Case& c, std::uint64_t seed) {
-  CAPTURE(S::name, c.in, c.out, c.rows, c.bias, c.residual, static_cast<int>(c.act));
+  CAPTURE(S::name, sizeof(typename S::V), c.in, c.out, c.rows, c.bias, c.residual, static_cast<int>(c.act));
   Rng rng(seed);
   auto u = [&] { return 2.0f * rng.uniform_float() - 1.0f; };
   Matrix w(c.out, c.in);
@@ -107,8 +107,22 @@ TEST_CASE("Packed dense kernel of this build equals a plain reference on odd siz
 
 TEST_CASE("Portable packed dense kernel equals a plain reference on odd sizes",
           "[models][inference][matvec]") {
+  INFO("packet size " << inference::simd::Portable::kSize);
   check_all<inference::simd::Portable>();
 }
+
+TEST_CASE("Scalar packed dense kernel (no SIMD) equals a plain reference on odd sizes",
+          "[models][inference][matvec]") {
+  check_all<inference::simd::Scalar>();
+}
+
+#if defined(EIGEN_VECTORIZE_SSE)
+// The portable build's kernel (4-float SSE packets), also on builds whose Portable is wider.
+TEST_CASE("SSE packed dense kernel equals a plain reference on odd sizes",
+          "[models][inference][matvec]") {
+  check_all<inference::simd::Sse>();
+}
+#endif
 
 #if defined(__AVX512F__) && defined(__AVX2__) && defined(__FMA__)
 TEST_CASE("AVX2 packed dense kernel equals a plain reference on odd sizes",

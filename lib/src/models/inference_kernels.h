@@ -1,5 +1,6 @@
-// Building blocks of the inference plans (private to lib/src/models): activations and LayerNorm
-// in place (the dense layers are in inference_matvec.h). Nothing here allocates.
+// Building blocks of the inference plans (private to lib/src/models): GELU and LayerNorm in
+// place (the dense layers, with LeakyReLU and GELU fused, are in inference_matvec.h; the kernel
+// tests use gelu_inplace as the graph's formula). Nothing here allocates.
 //
 // The formulas are the training graph's (core/ops), written for row-major float buffers, so a
 // plan agrees with Model::forward in eval mode up to float rounding of reordered sums.
@@ -14,12 +15,6 @@
 #include "handretarget/core/tensor.h"
 
 namespace handretarget::inference {
-
-// PyTorch's LeakyReLU, the same select as core/ops/elementwise.cpp.
-inline void leaky_relu_inplace(float* x, Index n, float slope) {
-  Eigen::Map<Eigen::ArrayXf> a(x, n);
-  a = (a > 0.0f).select(a, a * slope);
-}
 
 // Exact (erf) GELU with Eigen's vectorised float erf, the formula of core/ops/activation.cpp.
 inline void gelu_inplace(float* x, Index n) {

@@ -8,12 +8,13 @@
 // side (rows past out are zero). One layer is then a single contiguous stream; for each input
 // one 64-byte load meets one broadcast of x[j] in an FMA, and several partial sums over
 // interleaved inputs (kSplit) keep independent FMA chains in flight. Bias, a residual add and
-// LeakyReLU are applied to the 16 sums before the store, so the output is written once.
+// the activation (LeakyReLU or GELU) are applied to the 16 sums before the store, so the output
+// is written once. A plan puts all its layers' panels in one PackedArena, in run order.
 //
 // The kernel is written once (dense_rows) over a small SIMD interface; the interfaces are
-// Avx512 (__AVX512F__), Avx2 (__AVX2__ and __FMA__) and Portable (plain loops over 16 floats,
-// which the compiler vectorises for whatever it targets, SSE2 on plain x86-64). Native is the
-// widest one the compiler was told it may use. Results depend on the interface only through
+// Avx512 (__AVX512F__), Avx2 (__AVX2__ and __FMA__) and Portable (Eigen's float packets, SSE2 on
+// plain x86-64; a first version with plain loops over float[16] ran 3x slower than Eigen's GEMV
+// there). Native is the widest one the compiler was told it may use. Results depend on the interface only through
 // float rounding of the reordered sums; a given build is deterministic (fixed summation order,
 // no threads, no runtime dispatch). Nothing here allocates after construction.
 #pragma once
@@ -46,52 +47,91 @@ inline constexpr float kInvSqrt2 = 0.70710678118654752f;
 
 namespace simd {
 
-// Plain C++ over 16 floats. Two partial sums at one row (the 16-float vectors already take
-// 4 SSE registers each).
-struct Portable {
-  static constexpr const char* name = "portable";
+// Eigen's packets of type P, kPanel / size(P) of them per panel row: Packet4f (SSE2) on plain
+// x86-64, whatever Eigen vectorises for elsewhere, or plain float (16 scalars) with
+// EIGEN_DONT_VECTORIZE. Two partial sums at one row: with 4-float packets the 16-float vectors
+// already take 4 of the 16 SSE registers each.
+// (T names the packet as T::P: a vector type as a template argument itself would drop its
+// alignment attribute, -Wignored-attributes.)
+template <class T>
+struct EigenPackets {
+  using P = typename T::P;
+  static constexpr const char* name = "eigen-packets";
   static constexpr int kSplit1 = 2;    // partial sums when one row is computed
   static constexpr int kRowBlock = 2;  // rows sharing each weight load when several are
   static constexpr int kSplitRows = 1;
+  static constexpr int kSize = Eigen::internal::unpacket_traits<P>::size;
+  static constexpr int kN = static_cast<int>(kPanel) / kSize;
+  static_assert(kN * kSize == kPanel);
   struct V {
-    float v[kPanel];
+    P p[kN];
   };
   static V zero() {
     V r;
-    for (Index i = 0; i < kPanel; ++i) r.v[i] = 0.0f;
+    for (int i = 0; i < kN; ++i) r.p[i] = Eigen::internal::pset1<P>(0.0f);
     return r;
   }
-  static V load(const float* p) {
+  static V load(const float* a) {
     V r;
-    std::memcpy(r.v, p, sizeof r.v);
+    for (int i = 0; i < kN; ++i) r.p[i] = Eigen::internal::ploadu<P>(a + i * kSize);
     return r;
   }
-  static V load_n(const float* p, Index n) {
-    V r = zero();
-    std::memcpy(r.v, p, sizeof(float) * static_cast<std::size_t>(n));
-    return r;
+  static V load_n(const float* a, Index n) {
+    if (n == kPanel) return load(a);
+    float t[kPanel] = {};
+    std::memcpy(t, a, sizeof(float) * static_cast<std::size_t>(n));
+    return load(t);
   }
   static V fma(const V& w, float x, V acc) {
-    for (Index i = 0; i < kPanel; ++i) acc.v[i] += w.v[i] * x;
+    const P b = Eigen::internal::pset1<P>(x);
+    for (int i = 0; i < kN; ++i) acc.p[i] = Eigen::internal::pmadd(w.p[i], b, acc.p[i]);
     return acc;
   }
   static V add(V a, const V& b) {
-    for (Index i = 0; i < kPanel; ++i) a.v[i] += b.v[i];
+    for (int i = 0; i < kN; ++i) a.p[i] = Eigen::internal::padd(a.p[i], b.p[i]);
     return a;
   }
   static V leaky_relu(V a, float slope) {
-    for (Index i = 0; i < kPanel; ++i) a.v[i] = a.v[i] > 0.0f ? a.v[i] : a.v[i] * slope;
+    using namespace Eigen::internal;
+    const P s = pset1<P>(slope), z = pset1<P>(0.0f);
+    for (int i = 0; i < kN; ++i) a.p[i] = pselect(pcmp_lt(z, a.p[i]), a.p[i], pmul(a.p[i], s));
     return a;
   }
   static V gelu(V a) {
-    Eigen::Map<Eigen::Array<float, kPanel, 1>> m(a.v);
-    m = 0.5f * m * (1.0f + (m * kInvSqrt2).erf());
+    using namespace Eigen::internal;
+    const P c = pset1<P>(kInvSqrt2), half = pset1<P>(0.5f), one = pset1<P>(1.0f);
+    for (int i = 0; i < kN; ++i)
+      a.p[i] = pmul(pmul(half, a.p[i]), padd(one, perf(pmul(a.p[i], c))));
     return a;
   }
-  static void store_n(float* p, const V& a, Index n) {
-    std::memcpy(p, a.v, sizeof(float) * static_cast<std::size_t>(n));
+  static void store_n(float* a, const V& v, Index n) {
+    if (n == kPanel) {
+      for (int i = 0; i < kN; ++i) Eigen::internal::pstoreu(a + i * kSize, v.p[i]);
+      return;
+    }
+    float t[kPanel];
+    for (int i = 0; i < kN; ++i) Eigen::internal::pstoreu(t + i * kSize, v.p[i]);
+    std::memcpy(a, t, sizeof(float) * static_cast<std::size_t>(n));
   }
 };
+
+// The fallback of builds without AVX2+FMA: Eigen's own float packet (SSE2 on plain x86-64).
+struct EigenFloatPacket {
+  using P = Eigen::internal::packet_traits<float>::type;
+};
+using Portable = EigenPackets<EigenFloatPacket>;
+// 16 scalars: what a target without SIMD would run (tested on every build).
+struct ScalarFloat {
+  using P = float;
+};
+using Scalar = EigenPackets<ScalarFloat>;
+#if defined(EIGEN_VECTORIZE_SSE)
+// 4-float SSE packets: the plain x86-64 build's Portable, also testable on wider builds.
+struct Sse4Float {
+  using P = Eigen::internal::Packet4f;
+};
+using Sse = EigenPackets<Sse4Float>;
+#endif
 
 #if defined(__AVX2__) && defined(__FMA__)
 // One panel row is two 8-float registers.
@@ -272,8 +312,8 @@ inline void panel_sums(const float* w, Index in, const float* x, Index xs, typen
   for (int r = 0; r < R; ++r) out[r] = acc[r][0];
 }
 
-// Not inlined: inlined into a large caller, GCC 12 was seen to spill the partial sums to the
-// stack inside the inner loop (a microbenchmark of the FCNN's layers ran 50% slower).
+// Kept out of line: inlined into a large caller (a microbenchmark's main), GCC 12 spilled the
+// partial sums to the stack inside the inner loop (seen with perf annotate).
 #if defined(__GNUC__)
 #define HANDRETARGET_NOINLINE __attribute__((noinline))
 #else
@@ -281,8 +321,9 @@ inline void panel_sums(const float* w, Index in, const float* x, Index xs, typen
 #endif
 
 template <class S, int R, int K>
-HANDRETARGET_NOINLINE void dense_block(const PackedDense& d, const float* x, Index xs, float* y, Index ys,
-                        const float* res, Index rs, Act act, float slope) {
+HANDRETARGET_NOINLINE void dense_block(const PackedDense& d, const float* x, Index xs, float* y,
+                                       Index ys, const float* res, Index rs, Act act,
+                                       float slope) {
   using V = typename S::V;
   const Index panel_floats = d.in * kPanel;
   for (Index p = 0; p < d.panels(); ++p) {
