@@ -12,7 +12,7 @@ class Rng {
   explicit Rng(std::uint64_t seed = 0) { reseed(seed); }
   void reseed(std::uint64_t seed);
 
-  std::uint64_t next_u64() {  // inline: dropout masks draw millions per epoch
+  std::uint64_t next_u64() {  // inline: initialisation and shuffling call it per element
     const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
     const std::uint64_t t = s_[1] << 17;
     s_[2] ^= s_[0];
