@@ -1,8 +1,12 @@
 // handretarget-loadgen: a bounded loopback load generator for handretarget-predict serve.
 //
-// N client threads each connect once and run a tight loop like the Unity client: send one
-// 16-byte request, read the whole reply, repeat; W warm-up requests, then M timed ones. Prints
+// N clients each connect once and run a tight loop like the Unity client: send one 16-byte
+// request, read the whole reply, repeat; W warm-up requests, then M timed ones. Prints
 // p50/p90/p99/max round trip in microseconds over all clients and the total requests per second.
+// By default each client is its own thread with blocking calls (what a Unity client does).
+// --threads T < N runs the N connections on T event-loop threads instead (one request in flight
+// per connection, as wrk does): on a small machine 16 blocking client threads spend more CPU on
+// wake-ups than the server under test, and that is what their p99 then measures.
 // Connects only to 127.0.0.1 or ::1, and exits by itself (status 3 past --timeout).
 #include <algorithm>
 #include <atomic>
@@ -12,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <latch>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -33,10 +38,11 @@ constexpr const char* kUsage = R"(handretarget-loadgen: loopback round-trip load
 
 usage:
   handretarget-loadgen --port P [--host 127.0.0.1|::1] [--clients N] [--requests M] [--warmup W]
-                       [--angles K | --model FILE] [--timeout S]
+                       [--threads T [--spin]] [--angles K | --model FILE] [--timeout S]
       N clients (default 1, at most 256), each W warm-up (default 500) then M timed requests
       (default 10000, at most 10,000,000); replies of K floats (default 27, or the model's count).
-      Prints p50/p90/p99/max round trip in microseconds and requests per second.
+      T threads (default N: one blocking thread per client; fewer: event loops, clients shared
+      round-robin; --spin: they poll without sleeping, which measures the server alone). Prints p50/p90/p99/max round trip in microseconds and requests per second.
 )";
 
 struct ClientResult {
@@ -53,20 +59,35 @@ double percentile(const std::vector<double>& sorted, double q) {  // nearest ran
   return sorted[static_cast<std::size_t>(i)];
 }
 
+void connect_with_retry(tcp::socket& s, const tcp::endpoint& ep) {
+  asio::error_code ec;
+  for (int attempt = 0; attempt < 40; ++attempt) {  // the server may still be starting: ~2 s
+    s.connect(ep, ec);
+    if (!ec) break;
+    s.close();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (ec) throw std::runtime_error("connect: " + ec.message());
+  s.set_option(tcp::no_delay(true));
+}
+
+void next_request(std::uint32_t& rng, std::byte* req) {
+  hr::RequestInputs in;
+  for (float& v : in) {  // xorshift32 -> [0, 1], as the reference client
+    rng ^= rng << 13;
+    rng ^= rng >> 17;
+    rng ^= rng << 5;
+    v = static_cast<float>(rng >> 8) / 16777215.0f;
+  }
+  hr::encode_request(in, req);
+}
+
 void run_client(const tcp::endpoint& ep, int id, long warmup, long requests, int angles, std::latch& ready,
                 ClientResult& res) {
   try {
     asio::io_context io;
     tcp::socket s(io);
-    asio::error_code ec;
-    for (int attempt = 0; attempt < 40; ++attempt) {  // the server may still be starting: ~2 s
-      s.connect(ep, ec);
-      if (!ec) break;
-      s.close();
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    if (ec) throw std::runtime_error("connect: " + ec.message());
-    s.set_option(tcp::no_delay(true));
+    connect_with_retry(s, ep);
     res.rtt_us.reserve(static_cast<std::size_t>(requests));
     std::vector<std::byte> reply(hr::reply_bytes(angles));
     std::vector<float> values(static_cast<std::size_t>(angles));
@@ -74,14 +95,7 @@ void run_client(const tcp::endpoint& ep, int id, long warmup, long requests, int
     std::uint32_t rng = 12345u + static_cast<std::uint32_t>(id) * 7919u;
     ready.arrive_and_wait();
     for (long i = 0; i < warmup + requests; ++i) {
-      hr::RequestInputs in;
-      for (float& v : in) {  // xorshift32 -> [0, 1], as the reference client
-        rng ^= rng << 13;
-        rng ^= rng >> 17;
-        rng ^= rng << 5;
-        v = static_cast<float>(rng >> 8) / 16777215.0f;
-      }
-      hr::encode_request(in, req);
+      next_request(rng, req);
       if (i == warmup) res.start = Clock::now();
       const Clock::time_point t0 = Clock::now();
       asio::write(s, asio::buffer(req, sizeof req));
@@ -98,9 +112,75 @@ void run_client(const tcp::endpoint& ep, int id, long warmup, long requests, int
   }
 }
 
+// One event-loop thread driving several connections, each with one request in flight.
+class LoopClient {
+ public:
+  LoopClient(asio::io_context& io, int id, long warmup, long requests, int angles, ClientResult& res)
+      : s_(io), warmup_(warmup), requests_(requests), reply_(hr::reply_bytes(angles)),
+        values_(static_cast<std::size_t>(angles)), rng_(12345u + static_cast<std::uint32_t>(id) * 7919u), res_(res) {
+    res_.rtt_us.reserve(static_cast<std::size_t>(requests));
+  }
+  tcp::socket& socket() { return s_; }
+  void send() {
+    if (i_ == warmup_ + requests_) {
+      res_.end = Clock::now();
+      return;
+    }
+    next_request(rng_, req_);
+    if (i_ == warmup_) res_.start = Clock::now();
+    t0_ = Clock::now();
+    asio::async_write(s_, asio::buffer(req_, sizeof req_), [this](const asio::error_code& ec, std::size_t) {
+      if (ec) return fail(ec);
+      asio::async_read(s_, asio::buffer(reply_), [this](const asio::error_code& e, std::size_t) {
+        if (e) return fail(e);
+        const Clock::time_point t1 = Clock::now();
+        if (i_ >= warmup_) res_.rtt_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0_).count());
+        hr::decode_reply(reply_.data(), values_);
+        for (float v : values_) res_.nonfinite += std::isfinite(v) ? 0 : 1;
+        ++i_;
+        send();
+      });
+    });
+  }
+
+ private:
+  void fail(const asio::error_code& ec) { res_.error = "request " + std::to_string(i_) + ": " + ec.message(); }
+  tcp::socket s_;
+  long warmup_, requests_, i_ = 0;
+  std::vector<std::byte> reply_;
+  std::vector<float> values_;
+  std::byte req_[hr::kRequestBytes];
+  std::uint32_t rng_;
+  Clock::time_point t0_;
+  ClientResult& res_;
+};
+
+void run_loop(const tcp::endpoint& ep, const std::vector<int>& ids, long warmup, long requests, int angles, bool spin,
+              std::latch& ready, std::vector<ClientResult>& results) {
+  try {
+    asio::io_context io(1);
+    std::vector<std::unique_ptr<LoopClient>> clients;
+    for (int id : ids) {
+      clients.push_back(std::make_unique<LoopClient>(io, id, warmup, requests, angles,
+                                                     results[static_cast<std::size_t>(id)]));
+      connect_with_retry(clients.back()->socket(), ep);
+    }
+    ready.arrive_and_wait();
+    for (auto& c : clients) c->send();
+    if (spin) {
+      while (!io.stopped()) io.poll();  // never sleeps: the server's send then wakes nobody
+    } else {
+      io.run();
+    }
+  } catch (const std::exception& e) {
+    for (int id : ids) results[static_cast<std::size_t>(id)].error = e.what();
+    ready.count_down(0);
+  }
+}
+
 int run(int argc, char** argv) {
-  hr::cli::Args a(argc, argv, 1, {"host", "port", "clients", "requests", "warmup", "angles", "model", "timeout"}, {},
-                  {});
+  hr::cli::Args a(argc, argv, 1, {"host", "port", "clients", "threads", "requests", "warmup", "angles", "model", "timeout"}, {},
+                  {"spin"});
   const std::string host = a.get("host", "127.0.0.1");
   asio::error_code ec;
   const asio::ip::address addr = asio::ip::make_address(host, ec);
@@ -112,6 +192,10 @@ int run(int argc, char** argv) {
   const long warmup = a.number<long>("warmup", 500);
   const double timeout_s = a.number<double>("timeout", 120.0);
   if (clients < 1 || clients > 256) throw hr::cli::UsageError("--clients must be in 1..256");
+  const int nthreads = a.number<int>("threads", clients);
+  const bool spin = a.has("spin");
+  if (spin && nthreads == clients) throw hr::cli::UsageError("--spin needs --threads below --clients (event loops)");
+  if (nthreads < 1 || nthreads > clients) throw hr::cli::UsageError("--threads must be in 1..clients");
   if (requests < 1 || requests > 10'000'000) throw hr::cli::UsageError("--requests must be in 1..10000000");
   if (warmup < 0 || warmup > 1'000'000) throw hr::cli::UsageError("--warmup must be in 0..1000000");
   int angles = a.number<int>("angles", 27);
@@ -120,16 +204,22 @@ int run(int argc, char** argv) {
   const tcp::endpoint ep(addr, static_cast<unsigned short>(port));
 
   std::vector<ClientResult> results(static_cast<std::size_t>(clients));
-  std::latch ready(clients);
+  std::latch ready(nthreads);
   std::mutex m;
   std::condition_variable cv;
   int done = 0;
   std::vector<std::thread> threads;
-  for (int c = 0; c < clients; ++c) {
-    threads.emplace_back([&, c] {
-      run_client(ep, c, warmup, requests, angles, ready, results[static_cast<std::size_t>(c)]);
+  for (int t = 0; t < nthreads; ++t) {
+    threads.emplace_back([&, t] {
+      if (nthreads == clients) {
+        run_client(ep, t, warmup, requests, angles, ready, results[static_cast<std::size_t>(t)]);
+      } else {
+        std::vector<int> ids;
+        for (int c = t; c < clients; c += nthreads) ids.push_back(c);
+        run_loop(ep, ids, warmup, requests, angles, spin, ready, results);
+      }
       std::lock_guard<std::mutex> lock(m);
-      ++done;
+      done += nthreads == clients ? 1 : static_cast<int>((clients - t + nthreads - 1) / nthreads);
       cv.notify_one();
     });
   }
@@ -157,8 +247,9 @@ int run(int argc, char** argv) {
   }
   std::sort(all.begin(), all.end());
   const double wall = std::chrono::duration<double>(last - first).count();
-  std::printf("loadgen %s port %d: clients %d, %ld requests each after %ld warm-up, %d-float replies\n", host.c_str(),
-              port, clients, requests, warmup, angles);
+  std::printf("loadgen %s port %d: clients %d on %d %s, %ld requests each after %ld warm-up, %d-float replies\n",
+              host.c_str(), port, clients, nthreads, nthreads == clients ? "blocking threads" : "event-loop threads",
+              requests, warmup, angles);
   std::printf("rtt_us p50 %.1f p90 %.1f p99 %.1f max %.1f; %.0f requests/s; non-finite values %ld\n",
               percentile(all, 50), percentile(all, 90), percentile(all, 99), all.back(),
               static_cast<double>(all.size()) / wall, nonfinite);

@@ -20,11 +20,14 @@ constexpr const char* kUsage = R"(handretarget-predict: glove inputs -> hand joi
 
 usage:
   handretarget-predict serve --model FILE [--host 127.0.0.1] [--port 65432] [--max-clients 64]
-                       [--idle-timeout S] [--send-timeout S] [--drain-timeout S] [--allow-remote]
+                       [--idle-timeout S] [--send-timeout S] [--drain-timeout S] [--busy-poll US]
+                       [--allow-remote]
       Serve the glove protocol (docs/wire-protocol.md): 16-byte requests of 4 little-endian
       float32, replies of n_angles little-endian float32 degrees. --port 0 picks a free port;
       the ready line names it. Binding a non-loopback --host needs --allow-remote (there is no
-      authentication). --idle-timeout 0 disables it (default 30 s). SIGINT/SIGTERM drain and exit 0.
+      authentication). --idle-timeout 0 disables it (default 30 s). --busy-poll: after the last
+      request keep polling this many microseconds before sleeping (default 50; 0 = always sleep):
+      a client in a tight loop is answered without a thread wake-up. SIGINT/SIGTERM drain and exit 0.
   handretarget-predict csv --model FILE --in glove.csv --out angles.csv
       Predict every row (in file order, as one stream) and write the Unity logger's format:
       TimeStamp (if the input has it), the layout's angle columns, the 4 inputs.
@@ -34,7 +37,7 @@ usage:
 
 int run_serve(int argc, char** argv) {
   hr::cli::Args a(argc, argv, 2,
-                  {"model", "host", "port", "max-clients", "idle-timeout", "send-timeout", "drain-timeout"}, {},
+                  {"model", "host", "port", "max-clients", "idle-timeout", "send-timeout", "drain-timeout", "busy-poll"}, {},
                   {"allow-remote"});
   hr::app::ServerOptions o;
   o.host = a.get("host", o.host);
@@ -48,6 +51,10 @@ int run_serve(int argc, char** argv) {
   o.drain_timeout_s = a.number<double>("drain-timeout", o.drain_timeout_s);
   if (o.idle_timeout_s < 0 || o.send_timeout_s < 0 || o.drain_timeout_s < 0) {
     throw hr::cli::UsageError("timeouts must be >= 0 seconds");
+  }
+  o.busy_poll_us = a.number<double>("busy-poll", o.busy_poll_us);
+  if (!(o.busy_poll_us >= 0 && o.busy_poll_us <= 1e6)) {
+    throw hr::cli::UsageError("--busy-poll must be in 0..1000000 microseconds");
   }
   o.allow_remote = a.has("allow-remote");
   // Load before binding: a bad model file must fail start-up, not the first request.

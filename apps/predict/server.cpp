@@ -110,7 +110,24 @@ class Server {
     accept();
     wait_signal();
     arm_sweep();
-    io_.run();
+    if (options_.busy_poll_us <= 0) {
+      io_.run();
+      return stats_;
+    }
+    // run() with a bounded spin: poll() runs every ready handler without blocking; only after
+    // busy_poll_us without any does run_one() sleep in epoll. Both return once the context is
+    // out of work (the same end as run()).
+    const Clock::duration spin = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double, std::micro>(options_.busy_poll_us));
+    Clock::time_point last_work = Clock::now();
+    while (!io_.stopped()) {
+      if (io_.poll() > 0) {
+        last_work = Clock::now();
+      } else if (Clock::now() - last_work >= spin) {
+        io_.run_one();
+        last_work = Clock::now();
+      }
+    }
     return stats_;
   }
 

@@ -26,6 +26,11 @@ struct ServerOptions {
   double send_timeout_s = 10.0;       // replies pending and no send progress for this long -> close
   double drain_timeout_s = 5.0;       // after SIGINT/SIGTERM, force-close whatever is left
   std::size_t max_backlog_bytes = 64 * 1024;  // unsent replies per connection before we stop reading
+  // After the last event, keep polling the sockets (non-blocking) this long before sleeping in
+  // epoll. A client in a tight loop then never waits for the server thread to be woken (on this
+  // VM a wake-up is ~8 us of a ~27 us loopback round trip); an idle server spins this long once
+  // and sleeps. 0 = always block.
+  double busy_poll_us = 50.0;
 };
 
 struct ServerStats {

@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -499,3 +500,97 @@ TEST_CASE("serve refuses a non-loopback host without --allow-remote", "[serve][s
   CHECK(*code != 0);
   CHECK_THAT(s.read_stderr(), Catch::Contains("--allow-remote"));
 }
+
+namespace {
+
+// User + system CPU seconds the process has used (/proc/PID/stat fields 14 and 15).
+double cpu_seconds(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::istringstream rest(stat.substr(stat.rfind(')') + 2));  // after "pid (comm) "
+  std::string field;
+  unsigned long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i == 14) utime = std::stoull(field);
+    if (i == 15) stime = std::stoull(field);
+  }
+  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+}  // namespace
+
+TEST_CASE("S16: busy polling answers the same bytes as blocking and stops spinning when idle", "[serve][server]") {
+  ServerProcess spin({"serve", "--model", model_file(), "--port", "0", "--busy-poll", "2000"});
+  ServerProcess block({"serve", "--model", model_file(), "--port", "0", "--busy-poll", "0"});
+  REQUIRE(spin.wait_ready() > 0);
+  REQUIRE(block.wait_ready() > 0);
+  TestClient a(spin.port());
+  TestClient b(block.port());
+  const auto req = encode_frames(random_frames(200, 77));
+  std::vector<std::byte> ra(200 * kReply), rb(200 * kReply);
+  for (std::size_t i = 0; i < 200; ++i) {  // one frame at a time, as a tight-loop client sends
+    REQUIRE(a.send_all(req.data() + 16 * i, 16));
+    REQUIRE(a.recv_exact(ra.data() + kReply * i, kReply, 2.0));
+    REQUIRE(b.send_all(req.data() + 16 * i, 16));
+    REQUIRE(b.recv_exact(rb.data() + kReply * i, kReply, 2.0));
+  }
+  CHECK(ra == rb);
+  // Idle with a connection open: after its 2 ms spin the server sleeps in epoll. Spinning on
+  // would use ~1 s of CPU in this second; the sweep timer wakes it 4 times a second.
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const double before = cpu_seconds(spin.pid());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const double used = cpu_seconds(spin.pid()) - before;
+  INFO("CPU used by an idle busy-polling server in 1 s: " << used << " s");
+  CHECK(used < 0.2);
+  // And it still answers after sleeping.
+  std::vector<std::byte> one(kReply);
+  REQUIRE(a.send_all(req.data(), 16));
+  CHECK(a.recv_exact(one.data(), kReply, 2.0));
+  spin.signal(SIGTERM);
+  const auto code = spin.wait_exit(5.0);
+  REQUIRE(code.has_value());
+  CHECK(*code == 0);
+}
+
+TEST_CASE("serve rejects a negative or huge --busy-poll with a usage error", "[serve][server]") {
+  for (const char* v : {"-1", "2e6", "nan"}) {
+    ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--busy-poll", v});
+    const auto code = s.wait_exit(5.0);
+    REQUIRE(code.has_value());
+    CHECK(*code == 2);
+    CHECK_THAT(s.read_stderr(), Catch::Contains("--busy-poll"));
+  }
+}
+
+#ifdef HANDRETARGET_LOADGEN_BIN
+TEST_CASE("loadgen: blocking and event-loop clients report every request and no bad value", "[serve][server]") {
+  ServerProcess& s = shared_server();
+  const std::string bin = HANDRETARGET_LOADGEN_BIN;
+  for (const std::string mode : {"", "--threads 1", "--threads 2 --spin"}) {
+    const std::string cmd = bin + " --port " + std::to_string(s.port()) + " --clients 4 --requests 300 --warmup 20 " +
+                            mode + " --timeout 30 2>&1";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    REQUIRE(p != nullptr);
+    std::string out;
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, p)) out += buf;
+    const int status = ::pclose(p);
+    INFO(cmd << "\n" << out);
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    CHECK_THAT(out, Catch::Contains("clients 4 on"));
+    CHECK_THAT(out, Catch::Contains("non-finite values 0"));
+    CHECK_THAT(out, Catch::Matches("(.|\n)*rtt_us p50 [0-9.]+ p90 [0-9.]+ p99 [0-9.]+ max [0-9.]+; [0-9]+ requests/s(.|\n)*"));
+  }
+  const std::string bad = bin + " --port " + std::to_string(s.port()) + " --clients 2 --spin 2>&1";
+  FILE* p = ::popen(bad.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::string out;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = ::pclose(p);
+  CHECK(WEXITSTATUS(status) == 2);
+  CHECK_THAT(out, Catch::Contains("--spin needs --threads"));
+}
+#endif

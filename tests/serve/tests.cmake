@@ -9,6 +9,7 @@ target_sources(handretarget_tests PRIVATE
 if(TARGET handretarget-predict AND UNIX)
   target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/server_test.cpp)
   target_compile_definitions(handretarget_tests PRIVATE
-    HANDRETARGET_PREDICT_BIN="$<TARGET_FILE:handretarget-predict>")
-  add_dependencies(handretarget_tests handretarget-predict)
+    HANDRETARGET_PREDICT_BIN="$<TARGET_FILE:handretarget-predict>"
+    HANDRETARGET_LOADGEN_BIN="$<TARGET_FILE:handretarget-loadgen>")
+  add_dependencies(handretarget_tests handretarget-predict handretarget-loadgen)
 endif()
