@@ -14,6 +14,7 @@
 #include <condition_variable>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace handretarget {
@@ -64,9 +65,25 @@ int current_threads();
 template <typename F>
 void parallel_ranges(long n, long align, F&& body);
 
+// Runs two independent pieces of work side by side: the scope's threads are shared between
+// them (first gets threads / 2 of them, second the rest), and each piece is split into that many
+// ranges of [0, n_first) / [0, n_second) as parallel_ranges would. With one thread, both run
+// inline, first then second. For products whose operands differ (a layer's dx and dW), each
+// thread then runs whole products instead of half of each.
+template <typename F0, typename F1>
+void parallel_ranges2(long n_first, F0&& first, long n_second, F1&& second, long align);
+
 namespace detail {
 ScopedThreads* current_scope();
+
+// Part i of [0, n) split into `parts` contiguous ranges, each a multiple of align but the last.
+inline std::pair<long, long> split_range(long n, long align, int parts, int i) {
+  long chunk = (n + parts - 1) / parts;
+  chunk = (chunk + align - 1) / align * align;
+  const long b = std::min(n, chunk * i);
+  return {b, std::min(n, b + chunk)};
 }
+}  // namespace detail
 
 template <typename F>
 void parallel_ranges(long n, long align, F&& body) {
@@ -76,11 +93,30 @@ void parallel_ranges(long n, long align, F&& body) {
     body(0L, n);
     return;
   }
-  long chunk = (n + parts - 1) / parts;
-  chunk = (chunk + align - 1) / align * align;
   scope->run([&](int i) {
-    const long b = std::min(n, chunk * i), e = std::min(n, b + chunk);
+    const auto [b, e] = detail::split_range(n, align, parts, i);
     if (b < e) body(b, e);
+  });
+}
+
+template <typename F0, typename F1>
+void parallel_ranges2(long n_first, F0&& first, long n_second, F1&& second, long align) {
+  ScopedThreads* scope = detail::current_scope();
+  const int threads = scope ? scope->threads() : 1;
+  if (threads == 1) {
+    first(0L, n_first);
+    second(0L, n_second);
+    return;
+  }
+  const int p0 = threads / 2, p1 = threads - p0;
+  scope->run([&](int i) {
+    if (i < p0) {
+      const auto [b, e] = detail::split_range(n_first, align, p0, i);
+      if (b < e) first(b, e);
+    } else {
+      const auto [b, e] = detail::split_range(n_second, align, p1, i - p0);
+      if (b < e) second(b, e);
+    }
   });
 }
 

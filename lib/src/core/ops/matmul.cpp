@@ -56,27 +56,26 @@ Matrix linear_forward(const Matrix& x, const Matrix& w, const Tensor& b, bool le
 
 // Gradients of y = x w^T + b for dy = g: dx = g w (split by input features, i.e. columns of w),
 // dw = g^T x and db = colsum(g) (split by output features, i.e. rows of w), each written in place
-// into the parameter's buffer. Every split partitions w, the large operand.
+// into the parameter's buffer. Every split partitions w, the large operand. The two products are
+// independent and equally large (n*in*out multiply-adds each), so with two threads one computes
+// dx and the other dw whole: one parallel region per layer instead of two, and no thread packs
+// the operands the other packs (splitting each product lost more to that than it gained).
 void linear_backward(Inputs& in, const Matrix& g) {
   const Tensor& x = in[0];
   const Tensor& w = in[1];
-  if (x.requires_grad()) {
-    bool assign = false;
-    Matrix* dx = x.grad_for_write(&assign);
-    parallel_ranges(w.cols(), kFeatureAlign, [&](long c0, long c1) {
-      auto d = dx->middleCols(c0, c1 - c0);
-      if (assign) {
-        d.noalias() = g * w.value().middleCols(c0, c1 - c0);
-      } else {
-        d.noalias() += g * w.value().middleCols(c0, c1 - c0);
-      }
-    });
-  }
-  bool assign_w = false, assign_b = false;
+  bool assign_x = false, assign_w = false, assign_b = false;
+  Matrix* dx = x.requires_grad() ? x.grad_for_write(&assign_x) : nullptr;
   Matrix* dw = w.requires_grad() ? w.grad_for_write(&assign_w) : nullptr;
   Matrix* db = in.size() > 2 && in[2].requires_grad() ? in[2].grad_for_write(&assign_b) : nullptr;
-  if (dw == nullptr && db == nullptr) return;
-  parallel_ranges(g.cols(), kFeatureAlign, [&](long o0, long o1) {
+  const auto dx_part = [&](long c0, long c1) {
+    auto d = dx->middleCols(c0, c1 - c0);
+    if (assign_x) {
+      d.noalias() = g * w.value().middleCols(c0, c1 - c0);
+    } else {
+      d.noalias() += g * w.value().middleCols(c0, c1 - c0);
+    }
+  };
+  const auto dwb_part = [&](long o0, long o1) {
     const auto go = g.middleCols(o0, o1 - o0);
     if (dw != nullptr) {
       auto d = dw->middleRows(o0, o1 - o0);
@@ -94,7 +93,15 @@ void linear_backward(Inputs& in, const Matrix& g) {
         d += go.colwise().sum();
       }
     }
-  });
+  };
+  const bool want_w = dw != nullptr || db != nullptr;
+  if (dx != nullptr && want_w) {
+    parallel_ranges2(w.cols(), dx_part, g.cols(), dwb_part, kFeatureAlign);
+  } else if (dx != nullptr) {
+    parallel_ranges(w.cols(), kFeatureAlign, dx_part);
+  } else if (want_w) {
+    parallel_ranges(g.cols(), kFeatureAlign, dwb_part);
+  }
 }
 
 }  // namespace
