@@ -77,24 +77,36 @@ echo "== ours: benchmarks (medians of $REPS)"
 "$BUILD/bench/handretarget_bench" --benchmark_filter='BM_InferFcnn/plan:1|BM_InferTransformer/plan:1|BM_TrainEpoch' \
     --benchmark_repetitions="$REPS" --benchmark_report_aggregates_only=true \
     --benchmark_out="$OUT/ours_bench.json" --benchmark_out_format=json > "$OUT/ours_bench.txt"
-for model in fcnn transformer; do
-  "$BUILD/apps/predict/handretarget-predict" serve --model "$OUT/ours_$model.hrm" --port 0 \
-      > "$OUT/ours_server_$model.log" 2>&1 &
-  pid=$!
-  for _ in $(seq 50); do
-    port=$(grep -oE 'listening on [^ ]+ port [0-9]+' "$OUT/ours_server_$model.log" | head -1 | awk '{print $NF}' || true)
-    [[ -n $port ]] && break
-    sleep 0.2
+# Round trips: the server as shipped (--busy-poll 50) and always blocking (--busy-poll 0); 16
+# clients as 16 blocking threads (Unity-like), on one event loop (as wrk), and on one spinning
+# event loop (the client then costs the server no wake-ups: what the server alone sustains).
+for busy in 50 0; do
+  for model in fcnn transformer; do
+    "$BUILD/apps/predict/handretarget-predict" serve --model "$OUT/ours_$model.hrm" --port 0 --busy-poll $busy \
+        > "$OUT/ours_server_$model.log" 2>&1 &
+    pid=$!
+    for _ in $(seq 50); do
+      port=$(grep -oE 'listening on [^ ]+ port [0-9]+' "$OUT/ours_server_$model.log" | head -1 | awk '{print $NF}' || true)
+      [[ -n $port ]] && break
+      sleep 0.2
+    done
+    echo "== ours: round trip $model, busy-poll $busy (port $port)"
+    "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 1 --requests "$REQUESTS" \
+        > "$OUT/ours_rtt_${model}_busy$busy.txt"
+    if [[ $model == fcnn ]]; then
+      for mode in blocking loop spin; do
+        case $mode in
+          blocking) extra=() ;;
+          loop) extra=(--threads 1) ;;
+          spin) extra=(--threads 1 --spin) ;;
+        esac
+        "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 16 "${extra[@]}" \
+            --requests $((REQUESTS / 4)) > "$OUT/ours_rtt16_${mode}_busy$busy.txt"
+      done
+    fi
+    kill -TERM $pid 2>/dev/null || true
+    wait $pid 2>/dev/null || true
   done
-  echo "== ours: round trip $model (port $port)"
-  "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 1 --requests "$REQUESTS" \
-      > "$OUT/ours_rtt_$model.txt"
-  if [[ $model == fcnn ]]; then
-    "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 16 \
-        --requests $((REQUESTS / 4)) > "$OUT/ours_rtt16_$model.txt"
-  fi
-  kill -TERM $pid 2>/dev/null || true
-  wait $pid 2>/dev/null || true
 done
 
 # --- table ---------------------------------------------------------------------------------------
@@ -121,13 +133,16 @@ for m, bname in (("fcnn", "BM_InferFcnn/plan:1"), ("transformer", "BM_InferTrans
     real, cpu = med_us(bname)
     rows.append((f"{m} predict one sample, eager (ours: wall / cpu {cpu:.1f})", lat["eager_b1"]["median_us"], real, "us"))
     rows.append((f"{m} predict one sample, traced", lat["jit_trace_b1"]["median_us"], real, "us"))
-for m in ("fcnn", "transformer"):
-    tp50, tp99 = rtt(f"torch_rtt_{m}.txt")
-    op50, op99 = rtt(f"ours_rtt_{m}.txt")
-    rows.append((f"{m} loopback round trip p50", tp50, op50, "us"))
-    rows.append((f"{m} loopback round trip p99", tp99, op99, "us"))
-_, o16 = rtt("ours_rtt16_fcnn.txt")
-rows.append(("fcnn 16 clients p99 (torch serves one client)", float("nan"), o16, "us"))
+for busy in (50, 0):
+    for m in ("fcnn", "transformer"):
+        tp50, tp99 = rtt(f"torch_rtt_{m}.txt")
+        op50, op99 = rtt(f"ours_rtt_{m}_busy{busy}.txt")
+        rows.append((f"{m} loopback round trip p50 (--busy-poll {busy})", tp50, op50, "us"))
+        rows.append((f"{m} loopback round trip p99 (--busy-poll {busy})", tp99, op99, "us"))
+    for mode, what in (("blocking", "16 blocking client threads"), ("loop", "1 event-loop client"),
+                       ("spin", "1 spinning event-loop client")):
+        _, o16 = rtt(f"ours_rtt16_{mode}_busy{busy}.txt")
+        rows.append((f"fcnn 16 clients p99, {what} (--busy-poll {busy})", float("nan"), o16, "us"))
 for name in sorted(n for n in bench if n.startswith("BM_TrainEpoch")):
     real, cpu = med_us(name)
     rows.append((f"{name} (10,000 rows, ms; cpu {cpu/1e3:.0f})", float("nan"), real / 1e3, "ms"))
