@@ -30,32 +30,51 @@ void Adam::step() {
   const float inv_sqrt_bc2 = 1.0f / std::sqrt(bc2);
   const float b1 = options_.beta1, b2 = options_.beta2, wd = options_.weight_decay;
   const float eps = options_.eps;
-  for (std::size_t i = 0; i < params_.size(); ++i) {
+  // The same per-element formula as the scalar loop it replaced, vectorised over Eigen arrays
+  // (SIMD sqrt and divide) in chunks whose decayed gradient stays in registers/L1.
+  const auto update = [&](std::size_t i, Index b, Index e) {
     const Tensor& p = params_[i];
-    if (!p.has_grad()) continue;
-    const Index n = p.shape().numel();
-    float* w = p.mutable_value().data();
-    const float* g = p.grad().data();
-    float* m = m_[i].data();
-    float* v = v_[i].data();
-    // Vectorised over the whole parameter (Eigen arrays: SIMD sqrt and divide), the same
-    // per-element formula as the scalar loop it replaces; big parameters split over threads.
-    parallel_ranges(n, 1024, [&](long b, long e) {
-      const Index len = e - b;
-      Eigen::Map<Eigen::ArrayXf> wa(w + b, len), ma(m + b, len), va(v + b, len);
-      const Eigen::Map<const Eigen::ArrayXf> ga0(g + b, len);
-      for (Index k = 0; k < len; k += kChunk) {
-        const Index c = std::min(kChunk, len - k);
-        auto wk = wa.segment(k, c);
-        auto mk = ma.segment(k, c);
-        auto vk = va.segment(k, c);
-        const Eigen::Array<float, Eigen::Dynamic, 1, 0, kChunk, 1> gk = ga0.segment(k, c) + wd * wk;
-        mk = b1 * mk + (1.0f - b1) * gk;
-        vk = b2 * vk + (1.0f - b2) * gk * gk;
-        wk -= step_size * mk / (vk.sqrt() * inv_sqrt_bc2 + eps);
-      }
-    });
+    const Index len = e - b;
+    Eigen::Map<Eigen::ArrayXf> wa(p.mutable_value().data() + b, len), ma(m_[i].data() + b, len),
+        va(v_[i].data() + b, len);
+    const Eigen::Map<const Eigen::ArrayXf> ga0(p.grad().data() + b, len);
+    for (Index k = 0; k < len; k += kChunk) {
+      const Index c = std::min(kChunk, len - k);
+      auto wk = wa.segment(k, c);
+      auto mk = ma.segment(k, c);
+      auto vk = va.segment(k, c);
+      const Eigen::Array<float, Eigen::Dynamic, 1, 0, kChunk, 1> gk = ga0.segment(k, c) + wd * wk;
+      mk = b1 * mk + (1.0f - b1) * gk;
+      vk = b2 * vk + (1.0f - b2) * gk * gk;
+      wk -= step_size * mk / (vk.sqrt() * inv_sqrt_bc2 + eps);
+    }
+  };
+  ScopedThreads* scope = detail::current_scope();
+  const int parts = scope ? scope->threads() : 1;
+  if (parts == 1) {
+    for (std::size_t i = 0; i < params_.size(); ++i) {
+      if (params_[i].has_grad()) update(i, 0, params_[i].shape().numel());
+    }
+    return;
   }
+  // One parallel region for the whole step (it was one per parameter): part t updates its share
+  // of every parameter, a contiguous range in multiples of kAlign elements. For the weights of
+  // every layer here ([out, in] row-major, out a multiple of 32) that range is the rows the
+  // threaded forward gives the same part. Small parameters go to part 0. Elementwise, so the
+  // result is bit-identical for any thread count.
+  constexpr Index kAlign = 1024;
+  scope->run([&](int t) {
+    for (std::size_t i = 0; i < params_.size(); ++i) {
+      if (!params_[i].has_grad()) continue;
+      const Index n = params_[i].shape().numel();
+      if (n < 2 * kAlign) {
+        if (t == 0) update(i, 0, n);
+        continue;
+      }
+      const auto [b, e] = detail::split_range(n, kAlign, parts, t);
+      if (b < e) update(i, b, e);
+    }
+  });
 }
 
 void Adam::zero_grad() {
