@@ -6,7 +6,8 @@
 # "anchor" repeats the PyTorch reference's set-up (../shared/anchors/README.md: published
 # protocol, 30 epochs, seeds 0-2) with ours and, when Debian's python3-torch is installed, with it.
 # Env: BIN (default build/apps/train), DATA (default ../shared/data/glove),
-#      EPOCHS_MAIN (300), EPOCHS_CONTEXT (60). Runs whose metrics exist are skipped (resumable).
+#      EPOCHS_MAIN (300), EPOCHS_CONTEXT (60), ANCHOR_SEEDS ("0 1 2"; docs/results.md used 0-7).
+#      Runs whose metrics exist are skipped (resumable).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:-build/results}"; shift || true
@@ -51,7 +52,7 @@ for g in $GROUPS_; do
       ;;
     anchor)
       for model in fcnn transformer; do
-        for seed in 0 1 2; do
+        for seed in ${ANCHOR_SEEDS:-0 1 2}; do
           run "anchor-$model-s$seed" --config "configs/$model-published.json" --data "$MAIN" \
               --epochs 30 --seed "$seed"
           if [ -x /usr/bin/python3 ] && /usr/bin/python3 -c "import torch" 2>/dev/null &&

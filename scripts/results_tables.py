@@ -82,6 +82,33 @@ def context_per_joint(d, split):
     print()
 
 
+def anchor_table(d):
+    """Ours against the PyTorch reference at the reference's set-up (published protocol, 30
+    epochs, every seed 0-9 present): the anchor group of scripts/real_data_results.sh."""
+    print("| model | seed | test MSE (scaled) ours / torch | MAE mean (deg) ours / torch "
+          "| MAE worst (deg) ours / torch | s/epoch ours / torch |")
+    print("|---|---|---|---|---|---|")
+    for model in ("fcnn", "transformer"):
+        rows = []
+        for seed in range(10):
+            o, t = load(d, f"anchor-{model}-s{seed}"), load(d, f"torch-{model}-s{seed}")
+            if o is None or t is None:
+                continue
+            tb = t["best"]
+            r = (o["test_mse"], tb["test_mse"], o["mae_deg"], tb["mae_mean_deg"], o["mae_deg_worst"],
+                 tb["mae_max_deg"], o["s_per_epoch"], t["mean_train_s_per_epoch_2_to_N"])
+            rows.append(r)
+            print(f"| {model} | {seed} | {r[0]:.4f} / {r[1]:.4f} | {r[2]:.3f} / {r[3]:.3f} | "
+                  f"{r[4]:.3f} / {r[5]:.3f} | {r[6]:.3f} / {r[7]:.3f} |")
+        if rows:
+            m = [sum(c) / len(rows) for c in zip(*rows)]
+            sd = [(sum((x - mu) ** 2 for x in c) / max(1, len(rows) - 1)) ** 0.5 for c, mu in zip(zip(*rows), m)]
+            print(f"| {model} | mean ± sd of {len(rows)} | {m[0]:.4f} ± {sd[0]:.4f} / {m[1]:.4f} ± {sd[1]:.4f} | "
+                  f"{m[2]:.3f} ± {sd[2]:.3f} / {m[3]:.3f} ± {sd[3]:.3f} | "
+                  f"{m[4]:.3f} / {m[5]:.3f} | {m[6]:.3f} / {m[7]:.3f} |")
+    print()
+
+
 if __name__ == "__main__":
     d = sys.argv[1] if len(sys.argv) > 1 else "build/results"
     print("### Published settings, random split\n")
@@ -92,3 +119,5 @@ if __name__ == "__main__":
     context_per_joint(d, "byfile")
     print("#### Per-angle MAE (deg), random split\n")
     context_per_joint(d, "random")
+    print("### Against the PyTorch reference (30 epochs)\n")
+    anchor_table(d)
