@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 #include <sstream>
+#include <utility>
 #include <thread>
 #include <vector>
 
@@ -564,18 +565,25 @@ TEST_CASE("serve rejects a negative or huge --busy-poll with a usage error", "[s
 }
 
 #ifdef HANDRETARGET_LOADGEN_BIN
+namespace {
+// Runs a shell command; its wait status and everything it printed (stdout and what it redirects).
+std::pair<int, std::string> run_command(const std::string& cmd) {
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) throw std::runtime_error("popen failed: " + cmd);
+  std::string out;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  return {::pclose(p), out};
+}
+}  // namespace
+
 TEST_CASE("loadgen: blocking and event-loop clients report every request and no bad value", "[serve][server]") {
   ServerProcess& s = shared_server();
   const std::string bin = HANDRETARGET_LOADGEN_BIN;
   for (const std::string mode : {"", "--threads 1", "--threads 2 --spin"}) {
     const std::string cmd = bin + " --port " + std::to_string(s.port()) + " --clients 4 --requests 300 --warmup 20 " +
                             mode + " --timeout 30 2>&1";
-    FILE* p = ::popen(cmd.c_str(), "r");
-    REQUIRE(p != nullptr);
-    std::string out;
-    char buf[512];
-    while (std::fgets(buf, sizeof buf, p)) out += buf;
-    const int status = ::pclose(p);
+    const auto [status, out] = run_command(cmd);
     INFO(cmd << "\n" << out);
     CHECK(WIFEXITED(status));
     CHECK(WEXITSTATUS(status) == 0);
@@ -584,12 +592,7 @@ TEST_CASE("loadgen: blocking and event-loop clients report every request and no 
     CHECK_THAT(out, Catch::Matches("(.|\n)*rtt_us p50 [0-9.]+ p90 [0-9.]+ p99 [0-9.]+ max [0-9.]+; [0-9]+ requests/s(.|\n)*"));
   }
   const std::string bad = bin + " --port " + std::to_string(s.port()) + " --clients 2 --spin 2>&1";
-  FILE* p = ::popen(bad.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = ::pclose(p);
+  const auto [status, out] = run_command(bad);
   CHECK(WEXITSTATUS(status) == 2);
   CHECK_THAT(out, Catch::Contains("--spin needs --threads"));
 }
