@@ -2,6 +2,7 @@
 // and the same values (to float rounding) as one thread.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -57,6 +58,21 @@ TEST_CASE("ScopedThreads runs every part once, nests inline, restores the outer 
   CHECK(current_threads() == 1);
 }
 
+TEST_CASE("parallel_ranges2 covers both ranges exactly once for 1 to 4 threads", "[core][parallel]") {
+  for (int threads = 1; threads <= 4; ++threads) {
+    ScopedThreads scope(threads);
+    for (const auto& [n0, n1] : {std::pair<long, long>{512, 256}, {40, 7}, {16, 0}, {1, 1000}}) {
+      std::vector<int> hits0(static_cast<std::size_t>(n0), 0), hits1(static_cast<std::size_t>(n1), 0);
+      parallel_ranges2(
+          n0, [&](long b, long e) { for (long i = b; i < e; ++i) ++hits0[static_cast<std::size_t>(i)]; },
+          n1, [&](long b, long e) { for (long i = b; i < e; ++i) ++hits1[static_cast<std::size_t>(i)]; }, 16);
+      INFO(threads << " threads, n0 " << n0 << ", n1 " << n1);
+      CHECK(std::count(hits0.begin(), hits0.end(), 1) == n0);
+      CHECK(std::count(hits1.begin(), hits1.end(), 1) == n1);
+    }
+  }
+}
+
 TEST_CASE("linear_leaky_relu: two threads are deterministic and agree with one", "[core][parallel]") {
   Rng rng(3);
   const Matrix x = random_matrix(64, 48, rng), w = random_matrix(40, 48, rng), b = random_matrix(1, 40, rng);
@@ -71,6 +87,11 @@ TEST_CASE("linear_leaky_relu: two threads are deterministic and agree with one",
   CHECK(a.dx.isApprox(one.dx, 1e-6f));
   CHECK(a.dw.isApprox(one.dw, 1e-6f));
   CHECK(a.db.isApprox(one.db, 1e-6f));
+  ScopedThreads three(3);  // dx on one part, dW split over two
+  const Grads t = linear_leaky_grads(x, w, b);
+  CHECK(t.dx.isApprox(one.dx, 1e-6f));
+  CHECK(t.dw.isApprox(one.dw, 1e-6f));
+  CHECK(t.db.isApprox(one.db, 1e-6f));
 }
 
 TEST_CASE("batch_norm split by feature columns: two threads equal one exactly, gradients check", "[core][parallel][grad]") {
