@@ -42,7 +42,8 @@ usage:
       N clients (default 1, at most 256), each W warm-up (default 500) then M timed requests
       (default 10000, at most 10,000,000); replies of K floats (default 27, or the model's count).
       T threads (default N: one blocking thread per client; fewer: event loops, clients shared
-      round-robin; --spin: they poll without sleeping, which measures the server alone). Prints p50/p90/p99/max round trip in microseconds and requests per second.
+      round-robin; --spin: they poll without sleeping, which measures the server alone).
+      Prints p50/p90/p99/max round trip in microseconds and requests per second.
 )";
 
 struct ClientResult {
@@ -211,15 +212,15 @@ int run(int argc, char** argv) {
   std::vector<std::thread> threads;
   for (int t = 0; t < nthreads; ++t) {
     threads.emplace_back([&, t] {
+      std::vector<int> ids;  // this thread's clients
+      for (int c = t; c < clients; c += nthreads) ids.push_back(c);
       if (nthreads == clients) {
         run_client(ep, t, warmup, requests, angles, ready, results[static_cast<std::size_t>(t)]);
       } else {
-        std::vector<int> ids;
-        for (int c = t; c < clients; c += nthreads) ids.push_back(c);
         run_loop(ep, ids, warmup, requests, angles, spin, ready, results);
       }
       std::lock_guard<std::mutex> lock(m);
-      done += nthreads == clients ? 1 : static_cast<int>((clients - t + nthreads - 1) / nthreads);
+      done += static_cast<int>(ids.size());
       cv.notify_one();
     });
   }

@@ -59,8 +59,9 @@ void Adam::step() {
   }
   // One parallel region for the whole step (it was one per parameter): part t updates its share
   // of every parameter, a contiguous range in multiples of kAlign elements. For the weights of
-  // every layer here ([out, in] row-major, out a multiple of 32) that range is the rows the
-  // threaded forward gives the same part. Small parameters go to part 0. Elementwise, so the
+  // the published FCNN and Transformer ([out, in] row-major) that range is exactly the rows the
+  // threaded forward gives the same part (checked by hand for each shape; a mismatch would cost
+  // only cache traffic, never correctness). Small parameters go to part 0. Elementwise, so the
   // result is bit-identical for any thread count.
   constexpr Index kAlign = 1024;
   scope->run([&](int t) {
