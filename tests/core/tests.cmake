@@ -9,6 +9,8 @@ target_sources(handretarget_tests PRIVATE
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/geometry_ops_test.cpp)
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/parallel_test.cpp)
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cpu_dispatch_test.cpp)
+# BatchNorm, LayerNorm, dropout and GELU kernels of every CPU variant against double references
+target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cpu_norm_kernels_test.cpp)
 # read_file and write_file_atomically (core/file_io.h)
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/file_io_test.cpp)
 # quote_excerpt (core/quote.h) and the JsonReader messages that use it

@@ -44,6 +44,41 @@ struct KernelTable {
   // m = b1 m + (1 - b1) g'; v = b2 v + (1 - b2) g'^2; w -= step_size m / (sqrt(v) inv_sqrt_bc2 + eps).
   void (*adam)(float* w, float* m, float* v, const float* g, long n, float b1, float b2,
                float wd, float step_size, float inv_sqrt_bc2, float eps);
+
+  // BatchNorm1d on the columns of an [n, c] block with row stride ld (the caller splits the
+  // columns over threads). column_mean_var: per column the mean and the biased variance (two
+  // passes, each summed over the rows in order). batch_norm_apply: xhat = (x - mean) rstd,
+  // out = xhat gamma + beta (xhat may be nullptr: eval). batch_norm_backward: dgamma =
+  // colsum(g xhat), dbeta = colsum(g) (either may be nullptr), and dx (nullptr: none) = rstd
+  // (d - xhat colmean(d xhat) - colmean(d)) with d = g gamma when batch_stats, else rstd d.
+  void (*column_mean_var)(const float* x, long n, long c, long ld, float* mean, float* var);
+  void (*batch_norm_apply)(const float* x, long n, long c, long ld, const float* mean,
+                           const float* rstd, const float* gamma, const float* beta, float* xhat,
+                           float* out);
+  void (*batch_norm_backward)(const float* g, const float* xhat, long n, long c, long ld,
+                              const float* gamma, const float* rstd, bool batch_stats,
+                              float* dgamma, float* dbeta, float* dx);
+
+  // LayerNorm over each of rows contiguous rows of c floats: xhat = (x - mean) rstd with rstd =
+  // 1 / sqrt(biased var + eps), out = xhat gamma + beta; backward: dgamma = colsum(g xhat),
+  // dbeta = colsum(g) (either may be nullptr), dx = rstd (d - mean(d) - xhat mean(d xhat)) with
+  // d = g gamma (nullptr: none).
+  void (*layer_norm_forward)(const float* x, long rows, long c, const float* gamma,
+                             const float* beta, float eps, float* xhat, float* rstd, float* out);
+  void (*layer_norm_backward)(const float* g, const float* xhat, const float* rstd, long rows,
+                              long c, const float* gamma, float* dgamma, float* dbeta, float* dx);
+
+  // Entries [b, e) of a dropout mask: entry i keeps (bits keep_bits, i.e. 1 / (1 - p)) when the
+  // top 24 bits of SplitMix64's output for (key, i) are >= threshold, else 0 (core/ops/dropout.cpp).
+  // Integer arithmetic only: every variant writes the same mask.
+  void (*dropout_mask)(float* mask, long b, long e, unsigned long long key,
+                       unsigned long long threshold, unsigned keep_bits);
+  // out[i] = a[i] * b[i].
+  void (*mul)(const float* a, const float* b, float* out, long n);
+  // Exact GELU with Eigen's float erf, y = x Phi(x); backward d = (Phi(x) + x phi(x)) g with
+  // Eigen's float exp.
+  void (*gelu)(const float* x, float* y, long n);
+  void (*gelu_backward)(const float* x, const float* g, float* d, long n);
 };
 
 // One per compiled variant (kernels_variant.cpp); nullptr from the ones not built for this target.

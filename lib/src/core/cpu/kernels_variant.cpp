@@ -349,13 +349,297 @@ void adam(float* w, float* m, float* v, const float* g, long n, float b1, float 
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// BatchNorm1d in training: every statistic is per column, so the loops run over rows with the
+// columns in the vector lanes; each column's sums keep the rows' order, whatever the width.
+
+void column_mean_var(const float* __restrict x, long n, long c, long ld, float* __restrict mean,
+                     float* __restrict var) {
+  const float nf = static_cast<float>(n);  // divided by, as Eigen's mean() did
+  for (long j = 0; j < c; ++j) mean[j] = 0.0f;
+  for (long r = 0; r < n; ++r) {
+    const float* xr = x + r * ld;
+    for (long j = 0; j < c; ++j) mean[j] += xr[j];
+  }
+  for (long j = 0; j < c; ++j) {
+    mean[j] /= nf;
+    var[j] = 0.0f;
+  }
+  for (long r = 0; r < n; ++r) {
+    const float* xr = x + r * ld;
+    for (long j = 0; j < c; ++j) {
+      const float d = xr[j] - mean[j];
+      var[j] += d * d;
+    }
+  }
+  for (long j = 0; j < c; ++j) var[j] /= nf;
+}
+
+void batch_norm_apply(const float* __restrict x, long n, long c, long ld,
+                      const float* __restrict mean, const float* __restrict rstd,
+                      const float* __restrict gamma, const float* __restrict beta,
+                      float* __restrict xhat, float* __restrict out) {
+  for (long r = 0; r < n; ++r) {
+    const float* xr = x + r * ld;
+    float* o = out + r * ld;
+    if (xhat != nullptr) {
+      float* h = xhat + r * ld;
+      for (long j = 0; j < c; ++j) {
+        const float v = (xr[j] - mean[j]) * rstd[j];
+        h[j] = v;
+        o[j] = v * gamma[j] + beta[j];
+      }
+    } else {
+      for (long j = 0; j < c; ++j) o[j] = (xr[j] - mean[j]) * rstd[j] * gamma[j] + beta[j];
+    }
+  }
+}
+
+// Column sums of g and g xhat, and of d = g gamma and d xhat, in one pass over the rows.
+constexpr long kColBlock = 256;  // columns per pass: four sums of them stay on the stack
+
+void batch_norm_backward(const float* __restrict g, const float* __restrict xhat, long n, long c,
+                         long ld, const float* __restrict gamma, const float* __restrict rstd,
+                         bool batch_stats, float* __restrict dgamma, float* __restrict dbeta,
+                         float* __restrict dx) {
+  const float inv_n = 1.0f / static_cast<float>(n);
+  for (long c0 = 0; c0 < c; c0 += kColBlock) {
+    const long w = min_l(kColBlock, c - c0);
+    float sg[kColBlock], sgx[kColBlock], s1[kColBlock], s2[kColBlock];
+    for (long j = 0; j < w; ++j) sg[j] = sgx[j] = s1[j] = s2[j] = 0.0f;
+    for (long r = 0; r < n; ++r) {
+      const float* gr = g + r * ld + c0;
+      const float* hr = xhat + r * ld + c0;
+      for (long j = 0; j < w; ++j) {
+        const float d = gr[j] * gamma[c0 + j];
+        sg[j] += gr[j];
+        sgx[j] += gr[j] * hr[j];
+        s1[j] += d;
+        s2[j] += d * hr[j];
+      }
+    }
+    if (dgamma != nullptr)
+      for (long j = 0; j < w; ++j) dgamma[c0 + j] = sgx[j];
+    if (dbeta != nullptr)
+      for (long j = 0; j < w; ++j) dbeta[c0 + j] = sg[j];
+    if (dx == nullptr) continue;
+    for (long j = 0; j < w; ++j) {
+      s1[j] *= inv_n;
+      s2[j] *= inv_n;
+    }
+    for (long r = 0; r < n; ++r) {
+      const float* gr = g + r * ld + c0;
+      const float* hr = xhat + r * ld + c0;
+      float* d = dx + r * ld + c0;
+      if (batch_stats) {
+        for (long j = 0; j < w; ++j)
+          d[j] = (gr[j] * gamma[c0 + j] - hr[j] * s2[j] - s1[j]) * rstd[c0 + j];
+      } else {
+        for (long j = 0; j < w; ++j) d[j] = gr[j] * gamma[c0 + j] * rstd[c0 + j];
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// LayerNorm: each row's sums in kW lanes (lane l takes the columns = l mod kW), then the lanes
+// in order, then the columns past the last whole register.
+
+HR_INLINE float hsum(vec v) {
+  float s = 0.0f;
+  for (int i = 0; i < kW; ++i) s += v[i];
+  return s;
+}
+
+HR_INLINE float row_sum(const float* x, long c) {
+  vec acc = vec{};
+  long j = 0;
+  for (; j + kW <= c; j += kW) acc += loadu(x + j);
+  float s = hsum(acc);
+  for (; j < c; ++j) s += x[j];
+  return s;
+}
+
+void layer_norm_forward(const float* __restrict x, long rows, long c,
+                        const float* __restrict gamma, const float* __restrict beta, float eps,
+                        float* __restrict xhat, float* __restrict rstd, float* __restrict out) {
+  const float inv_c = 1.0f / static_cast<float>(c);
+  for (long r = 0; r < rows; ++r) {
+    const float* xr = x + r * c;
+    float* h = xhat + r * c;
+    const float mu = row_sum(xr, c) * inv_c;
+    for (long j = 0; j < c; ++j) h[j] = xr[j] - mu;
+    vec acc = vec{};
+    long j = 0;
+    for (; j + kW <= c; j += kW) {
+      const vec d = loadu(h + j);
+      acc += d * d;
+    }
+    float ss = hsum(acc);
+    for (; j < c; ++j) ss += h[j] * h[j];
+    const float rs = 1.0f / __builtin_sqrtf(ss * inv_c + eps);
+    rstd[r] = rs;
+    float* o = out + r * c;
+    for (long k = 0; k < c; ++k) {
+      h[k] *= rs;
+      o[k] = h[k] * gamma[k] + beta[k];
+    }
+  }
+}
+
+void layer_norm_backward(const float* __restrict g, const float* __restrict xhat,
+                         const float* __restrict rstd, long rows, long c,
+                         const float* __restrict gamma, float* __restrict dgamma,
+                         float* __restrict dbeta, float* __restrict dx) {
+  if (dgamma != nullptr || dbeta != nullptr) {
+    if (dgamma != nullptr)
+      for (long j = 0; j < c; ++j) dgamma[j] = 0.0f;
+    if (dbeta != nullptr)
+      for (long j = 0; j < c; ++j) dbeta[j] = 0.0f;
+    for (long r = 0; r < rows; ++r) {
+      const float* gr = g + r * c;
+      const float* hr = xhat + r * c;
+      if (dgamma != nullptr)
+        for (long j = 0; j < c; ++j) dgamma[j] += gr[j] * hr[j];
+      if (dbeta != nullptr)
+        for (long j = 0; j < c; ++j) dbeta[j] += gr[j];
+    }
+  }
+  if (dx == nullptr) return;
+  const float inv_c = 1.0f / static_cast<float>(c);
+  for (long r = 0; r < rows; ++r) {
+    const float* gr = g + r * c;
+    const float* hr = xhat + r * c;
+    float* d = dx + r * c;
+    for (long j = 0; j < c; ++j) d[j] = gr[j] * gamma[j];
+    vec a1 = vec{}, a2 = vec{};
+    long j = 0;
+    for (; j + kW <= c; j += kW) {
+      const vec dv = loadu(d + j);
+      a1 += dv;
+      a2 += dv * loadu(hr + j);
+    }
+    float m1 = hsum(a1), m2 = hsum(a2);
+    for (; j < c; ++j) {
+      m1 += d[j];
+      m2 += d[j] * hr[j];
+    }
+    m1 *= inv_c;
+    m2 *= inv_c;
+    const float rs = rstd[r];
+    for (long k = 0; k < c; ++k) d[k] = (d[k] - hr[k] * m2 - m1) * rs;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dropout masks (core/ops/dropout.cpp has the generator's rationale) and products.
+
+void dropout_mask(float* __restrict mask, long b, long e, unsigned long long key,
+                  unsigned long long threshold, unsigned keep_bits) {
+  for (long i = b; i < e; ++i) {
+    unsigned long long z = key + static_cast<unsigned long long>(i + 1) * 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    // All ones or all zeros, ANDed with keep_scale's bits: no branch on a random decision.
+    const unsigned keep = 0u - static_cast<unsigned>((z >> 40) >= threshold);
+    const unsigned bits = keep & keep_bits;
+    __builtin_memcpy(mask + i, &bits, sizeof bits);
+  }
+}
+
+void mul(const float* __restrict a, const float* __restrict b, float* __restrict out, long n) {
+  for (long i = 0; i < n; ++i) out[i] = a[i] * b[i];
+}
+
+// ---------------------------------------------------------------------------------------------
+// GELU in training. exp_v is Eigen 3.4's pexp_float (Cephes' polynomial), written out on this
+// file's vectors like erf_v; floor and 2^m by integer conversion (|m| <= 128 after the clamp;
+// 2^m as two factors so that m = -128 stays representable, as Eigen's pldexp does).
+
+HR_INLINE vec exp_v(vec x0) {
+  const vec hi = splat(88.723f), lo = splat(-88.723f);
+  vec x = x0 < hi ? x0 : hi;
+  x = x > lo ? x : lo;
+  const vec t = x * 1.44269504088896341f + 0.5f;
+  vec m = __builtin_convertvector(__builtin_convertvector(t, veci), vec);  // toward zero
+  m = m > t ? m - 1.0f : m;                                                // floor
+  vec r = m * -0.693359375f + x;
+  r = m * 2.12194440e-4f + r;
+  const vec r2 = r * r, r3 = r2 * r;
+  vec y = r * 1.9875691500E-4f + 1.3981999507E-3f;
+  vec y1 = r * 4.1665795894E-2f + 1.6666665459E-1f;
+  const vec y2 = r + 1.0f;
+  y = y * r + 8.3334519073E-3f;
+  y1 = y1 * r + 5.0000001201E-1f;
+  y = y * r3 + y1;
+  y = y * r2 + y2;
+  const veci mi = __builtin_convertvector(m, veci);
+  const veci m1 = mi >> 1, m2 = mi - m1;  // arithmetic shift: floor(m / 2)
+  const veci e1 = (m1 + 127) << 23, e2 = (m2 + 127) << 23;
+  vec f1, f2;
+  __builtin_memcpy(&f1, &e1, sizeof f1);
+  __builtin_memcpy(&f2, &e2, sizeof f2);
+  const vec res = y * f1 * f2;
+  return res > x0 ? res : x0;
+}
+
+HR_INLINE vec gelu_v(vec x) {
+  return 0.5f * x * (1.0f + erf_v(x * 0.70710678118654752f));
+}
+
+HR_INLINE vec gelu_grad_v(vec x, vec g) {
+  const vec phi = 0.5f * (1.0f + erf_v(x * 0.70710678118654752f));
+  return (phi + x * 0.39894228040143268f * exp_v(-0.5f * (x * x))) * g;
+}
+
+void gelu(const float* x, float* y, long n) {
+  long i = 0;
+  for (; i + kW <= n; i += kW) storeu(y + i, gelu_v(loadu(x + i)));
+  if (i < n) {
+    float t[kW] = {};
+    for (long k = i; k < n; ++k) t[k - i] = x[k];
+    const vec v = gelu_v(loadu(t));
+    for (long k = i; k < n; ++k) y[k] = v[k - i];
+  }
+}
+
+void gelu_backward(const float* x, const float* g, float* d, long n) {
+  long i = 0;
+  for (; i + kW <= n; i += kW) storeu(d + i, gelu_grad_v(loadu(x + i), loadu(g + i)));
+  if (i < n) {
+    float tx[kW] = {}, tg[kW] = {};
+    for (long k = i; k < n; ++k) {
+      tx[k - i] = x[k];
+      tg[k - i] = g[k];
+    }
+    const vec v = gelu_grad_v(loadu(tx), loadu(tg));
+    for (long k = i; k < n; ++k) d[k] = v[k - i];
+  }
+}
+
 #if HANDRETARGET_KERNEL_VARIANT > 0
-constexpr KernelTable kTable{kName, gemm, gemm_work_floats, dense_rows, fill_rows, leaky_relu,
-                             leaky_relu_backward, adam};
+#define HR_GEMM gemm, gemm_work_floats
 #else
-constexpr KernelTable kTable{kName, nullptr, nullptr, dense_rows, fill_rows, leaky_relu,
-                             leaky_relu_backward, adam};
+#define HR_GEMM nullptr, nullptr
 #endif
+constexpr KernelTable kTable{kName,
+                             HR_GEMM,
+                             dense_rows,
+                             fill_rows,
+                             leaky_relu,
+                             leaky_relu_backward,
+                             adam,
+                             column_mean_var,
+                             batch_norm_apply,
+                             batch_norm_backward,
+                             layer_norm_forward,
+                             layer_norm_backward,
+                             dropout_mask,
+                             mul,
+                             gelu,
+                             gelu_backward};
+#undef HR_GEMM
 
 }  // namespace
 

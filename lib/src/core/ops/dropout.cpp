@@ -6,32 +6,11 @@
 #include <memory>
 #include <string>
 
+#include "core/cpu/dispatch.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/core/parallel.h"
 
 namespace handretarget {
-
-namespace {
-
-// Entries [b, e) of the mask. A function of plain values, so that GCC vectorises it (8 lanes of
-// 64-bit multiplies with AVX-512): written inside the lambda, the lambda object's fields could
-// alias the stores and the loop stayed scalar.
-void fill_mask(float* mask, long b, long e, std::uint64_t key, std::uint64_t threshold,
-               std::uint32_t keep_bits) {
-  for (long i = b; i < e; ++i) {
-    std::uint64_t z = key + static_cast<std::uint64_t>(i + 1) * 0x9e3779b97f4a7c15ULL;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    z ^= z >> 31;
-    // All ones or all zeros, ANDed with keep_scale's bits: no branch on a random decision
-    // (GCC turns a ternary on the comparison back into one).
-    const std::uint32_t keep = 0u - static_cast<std::uint32_t>((z >> 40) >= threshold);
-    const std::uint32_t bits = keep & keep_bits;
-    std::memcpy(mask + i, &bits, sizeof bits);
-  }
-}
-
-}  // namespace
 
 void dropout_mask(float* mask, Index n, float p, Rng& rng) {
   // Counter-based: entry i's uniform is the i-th output of SplitMix64 (Steele, Lea & Flood 2014)
@@ -43,7 +22,10 @@ void dropout_mask(float* mask, Index n, float p, Rng& rng) {
   const auto threshold = static_cast<std::uint64_t>(std::ceil(p * 0x1.0p24f));
   std::uint32_t keep_bits;
   std::memcpy(&keep_bits, &keep_scale, sizeof keep_bits);
-  parallel_ranges(n, 8192, [=](long b, long e) { fill_mask(mask, b, e, key, threshold, keep_bits); });
+  // The generator runs on the dispatched kernels (core/cpu): 64-bit multiplies vectorise only
+  // from AVX-512 on, and the mask is the same bits on every variant.
+  const cpu::KernelTable& kt = cpu::kernels();
+  parallel_ranges(n, 8192, [=, &kt](long b, long e) { kt.dropout_mask(mask, b, e, key, threshold, keep_bits); });
 }
 
 Tensor dropout(const Tensor& x, float p, bool training, Rng& rng) {
@@ -53,9 +35,13 @@ Tensor dropout(const Tensor& x, float p, bool training, Rng& rng) {
   if (!training || p == 0.0f) return x;
   auto mask = std::make_shared<Matrix>(x.rows(), x.cols());
   dropout_mask(mask->data(), mask->size(), p, rng);
-  Matrix out = x.value().cwiseProduct(*mask);
+  Matrix out(x.rows(), x.cols());
+  cpu::kernels().mul(x.value().data(), mask->data(), out.data(), out.size());
   return Tensor::make_result("dropout", std::move(out), {x}, [mask](Inputs& in, const Matrix& g) {
-    in[0].accumulate_grad(g.cwiseProduct(*mask));
+    if (!in[0].requires_grad()) return;
+    Matrix d(g.rows(), g.cols());
+    cpu::kernels().mul(g.data(), mask->data(), d.data(), d.size());
+    in[0].accumulate_grad(d);
   });
 }
 
