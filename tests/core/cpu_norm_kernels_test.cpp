@@ -288,3 +288,55 @@ TEST_CASE("GELU kernels of every variant equal the double formula and its deriva
     }
   }
 }
+
+TEST_CASE("Column sums and the squared-error loss kernels of every variant equal a double reference",
+          "[core][cpu]") {
+  for (cpu::Variant v : cpu::supported_variants()) {
+    const cpu::KernelTable& kt = cpu::kernels(v);
+    for (long n : {1L, 5L, 64L})
+      for (long c : {1L, 7L, 40L, 300L}) {
+        CAPTURE(cpu::name(v), n, c);
+        const Block g = block(n, c, c + 2, 51 + n + c, -1.0f, 1.0f);
+        std::vector<float> sums(static_cast<std::size_t>(c) + 1, kPad), acc(sums);
+        for (float& a : acc) a = 0.5f;
+        acc.back() = kPad;
+        kt.column_sums(g.v.data(), n, c, g.ld, sums.data(), false);
+        kt.column_sums(g.v.data(), n, c, g.ld, acc.data(), true);
+        CHECK(sums.back() == kPad);
+        CHECK(acc.back() == kPad);
+        for (long j = 0; j < c; ++j) {
+          double s = 0.0;
+          for (long r = 0; r < n; ++r) s += g.at(r, j);
+          CHECK(std::abs(sums[static_cast<std::size_t>(j)] - s) <= double(n) * 1.2e-7);
+          CHECK(std::abs(acc[static_cast<std::size_t>(j)] - (s + 0.5)) <= double(n + 1) * 1.2e-7);
+        }
+
+        const auto pred = uniform(static_cast<std::size_t>(n * c), 61 + c, -2.0f, 2.0f);
+        const auto target = uniform(pred.size(), 62 + n, -2.0f, 2.0f);
+        const auto w = uniform(static_cast<std::size_t>(c), 63, 0.5f, 2.0f);
+        for (int weighted = 0; weighted < 2; ++weighted) {
+          CAPTURE(weighted);
+          std::vector<float> diff(pred.size() + 1, kPad), grad(diff);
+          const double s = kt.weighted_sq_diff(pred.data(), target.data(), weighted ? w.data() : nullptr,
+                                               n, c, diff.data());
+          const float scale = 0.37f;
+          kt.scale_columns(diff.data(), weighted ? w.data() : nullptr, scale, n, c, grad.data());
+          CHECK(diff.back() == kPad);
+          CHECK(grad.back() == kPad);
+          double want = 0.0;
+          for (long r = 0; r < n; ++r)
+            for (long j = 0; j < c; ++j) {
+              const auto i = static_cast<std::size_t>(r * c + j);
+              const double d = double(pred[i]) - double(target[i]);
+              const double wj = weighted ? w[static_cast<std::size_t>(j)] : 1.0;
+              want += d * d * wj;
+              CHECK(diff[i] == pred[i] - target[i]);  // one rounding: exact
+              CHECK(std::abs(grad[i] - d * wj * scale) <= 3e-7 * std::abs(d * wj * scale) + 1e-30);
+            }
+          // d = pred - target and each weighted square rounded in float (up to four roundings),
+          // the sum in double.
+          CHECK(std::abs(s - want) <= 4e-7 * want + 1e-12);
+        }
+      }
+  }
+}

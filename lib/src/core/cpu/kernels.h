@@ -79,6 +79,15 @@ struct KernelTable {
   // Eigen's float exp.
   void (*gelu)(const float* x, float* y, long n);
   void (*gelu_backward)(const float* x, const float* g, float* d, long n);
+
+  // out[j] (+)= sum over the n rows of g[r ld + j] (a bias gradient).
+  void (*column_sums)(const float* g, long n, long c, long ld, float* out, bool accumulate);
+  // The squared-error loss over contiguous [rows, cols]: diff = pred - target, and returns the
+  // sum of diff^2 w[j] (w nullptr: weights 1), accumulated in double (per column over the rows,
+  // then the columns in order). scale_columns: out = x w[j] s (w nullptr: x s), the gradient.
+  double (*weighted_sq_diff)(const float* pred, const float* target, const float* w, long rows,
+                             long cols, float* diff);
+  void (*scale_columns)(const float* x, const float* w, float s, long rows, long cols, float* out);
 };
 
 // One per compiled variant (kernels_variant.cpp); nullptr from the ones not built for this target.

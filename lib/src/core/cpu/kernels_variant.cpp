@@ -85,7 +85,35 @@ void pack_a(bool trans, const float* a, long lda, long m, long i0, long p0, long
     for (long p = 0; p < kc; ++p) dst[p * kMr + r] = 0.0f;
 }
 
-// Columns j0 .. j0+kNr of op(B), rows p0 .. p0+kc, as kc groups of kNr (zero past n).
+// In-register transpose of kW x kW floats: at each stage H the off-diagonal H x H blocks of
+// every 2H x 2H block swap (element (i, l) moves to (i ^ H, l ^ H) when bit H of i and l differ),
+// so after the stages for every bit each (i, l) is at (l, i).
+template <int H>
+HR_INLINE void swap_blocks(vec& a, vec& b) {
+  veci lo, hi;
+  for (int l = 0; l < kW; ++l) {
+    lo[l] = (l & H) == 0 ? l : kW + l - H;
+    hi[l] = (l & H) == 0 ? l + H : kW + l;
+  }
+  const vec na = __builtin_shuffle(a, b, lo), nb = __builtin_shuffle(a, b, hi);
+  a = na;
+  b = nb;
+}
+template <int H>
+HR_INLINE void transpose_stage(vec (&r)[kW]) {
+  for (int i = 0; i < kW; ++i)
+    if ((i & H) == 0) swap_blocks<H>(r[i], r[i + H]);
+}
+HR_INLINE void transpose(vec (&r)[kW]) {
+  if constexpr (kW >= 16) transpose_stage<8>(r);
+  transpose_stage<4>(r);
+  transpose_stage<2>(r);
+  transpose_stage<1>(r);
+}
+
+// Columns j0 .. j0+kNr of op(B), rows p0 .. p0+kc, as kc groups of kNr (zero past n). The
+// transposed case (linear's forward, B = W) moves kW x kW blocks through registers: element by
+// element it was half of the packing time of an FCNN epoch (strided scalar stores).
 void pack_b(bool trans, const float* b, long ldb, long n, long j0, long p0, long kc, float* dst) {
   const long cols = min_l(kNr, n - j0);
   if (!trans) {
@@ -100,12 +128,23 @@ void pack_b(bool trans, const float* b, long ldb, long n, long j0, long p0, long
       }
     }
   } else {
-    for (long j = 0; j < cols; ++j) {
-      const float* src = b + (j0 + j) * ldb + p0;
-      for (long p = 0; p < kc; ++p) dst[p * kNr + j] = src[p];
+    long p = 0;
+    for (; p + kW <= kc; p += kW) {
+      for (int v = 0; v < kNv; ++v) {
+        vec r[kW];
+        for (int i = 0; i < kW; ++i) {
+          const long j = v * kW + i;
+          r[i] = j < cols ? loadu(b + (j0 + j) * ldb + p0 + p) : vec{};
+        }
+        transpose(r);
+        for (int q = 0; q < kW; ++q)
+          *reinterpret_cast<vec*>(dst + (p + q) * kNr + v * kW) = r[q];
+      }
     }
-    for (long j = cols; j < kNr; ++j)
-      for (long p = 0; p < kc; ++p) dst[p * kNr + j] = 0.0f;
+    for (; p < kc; ++p) {
+      for (long j = 0; j < cols; ++j) dst[p * kNr + j] = b[(j0 + j) * ldb + p0 + p];
+      for (long j = cols; j < kNr; ++j) dst[p * kNr + j] = 0.0f;
+    }
   }
 }
 
@@ -618,6 +657,64 @@ void gelu_backward(const float* x, const float* g, float* d, long n) {
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// The loss and the bias gradient: column sums of [n, c] blocks, rows in order per column.
+
+void column_sums(const float* __restrict g, long n, long c, long ld, float* __restrict out,
+                 bool accumulate) {
+  for (long c0 = 0; c0 < c; c0 += kColBlock) {
+    const long w = min_l(kColBlock, c - c0);
+    float s[kColBlock];
+    for (long j = 0; j < w; ++j) s[j] = 0.0f;
+    for (long r = 0; r < n; ++r) {
+      const float* gr = g + r * ld + c0;
+      for (long j = 0; j < w; ++j) s[j] += gr[j];
+    }
+    float* o = out + c0;
+    if (accumulate) {
+      for (long j = 0; j < w; ++j) o[j] += s[j];
+    } else {
+      for (long j = 0; j < w; ++j) o[j] = s[j];
+    }
+  }
+}
+
+double weighted_sq_diff(const float* __restrict pred, const float* __restrict target,
+                        const float* __restrict w, long rows, long cols,
+                        float* __restrict diff) {
+  double total = 0.0;
+  for (long c0 = 0; c0 < cols; c0 += kColBlock) {
+    const long cw = min_l(kColBlock, cols - c0);
+    double acc[kColBlock];
+    for (long j = 0; j < cw; ++j) acc[j] = 0.0;
+    for (long r = 0; r < rows; ++r) {
+      const long o = r * cols + c0;
+      for (long j = 0; j < cw; ++j) {
+        const float d = pred[o + j] - target[o + j];
+        diff[o + j] = d;
+        // Weighted: the weighted square in float, as Eigen's expression did; plain: in double.
+        acc[j] += w != nullptr ? static_cast<double>(d * d * w[c0 + j])
+                               : static_cast<double>(d) * static_cast<double>(d);
+      }
+    }
+    for (long j = 0; j < cw; ++j) total += acc[j];
+  }
+  return total;
+}
+
+void scale_columns(const float* __restrict x, const float* __restrict w, float s, long rows,
+                   long cols, float* __restrict out) {
+  for (long r = 0; r < rows; ++r) {
+    const float* xr = x + r * cols;
+    float* o = out + r * cols;
+    if (w != nullptr) {
+      for (long j = 0; j < cols; ++j) o[j] = xr[j] * w[j] * s;
+    } else {
+      for (long j = 0; j < cols; ++j) o[j] = xr[j] * s;
+    }
+  }
+}
+
 #if HANDRETARGET_KERNEL_VARIANT > 0
 #define HR_GEMM gemm, gemm_work_floats
 #else
@@ -638,7 +735,10 @@ constexpr KernelTable kTable{kName,
                              dropout_mask,
                              mul,
                              gelu,
-                             gelu_backward};
+                             gelu_backward,
+                             column_sums,
+                             weighted_sq_diff,
+                             scale_columns};
 #undef HR_GEMM
 
 }  // namespace

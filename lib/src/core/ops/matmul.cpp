@@ -85,18 +85,12 @@ void linear_backward(Inputs& in, const Matrix& g) {
               dx->data() + c0, n_in, !assign_x);
   };
   const auto dwb_part = [&](long o0, long o1) {
-    const auto go = g.middleCols(o0, o1 - o0);
     if (dw != nullptr) {  // dw[o0:o1, :] (+)= g[:, o0:o1]^T x
       cpu::gemm(true, false, o1 - o0, n_in, batch, g.data() + o0, n_out, x.value().data(), n_in,
                 dw->data() + o0 * n_in, n_in, !assign_w);
     }
     if (db != nullptr) {
-      auto d = db->middleCols(o0, o1 - o0);
-      if (assign_b) {
-        d = go.colwise().sum();
-      } else {
-        d += go.colwise().sum();
-      }
+      cpu::kernels().column_sums(g.data() + o0, batch, o1 - o0, n_out, db->data() + o0, !assign_b);
     }
   };
   const bool want_w = dw != nullptr || db != nullptr;

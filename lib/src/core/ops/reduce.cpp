@@ -1,9 +1,35 @@
 #include "handretarget/core/ops/reduce.h"
 
+#include <memory>
+
+#include "core/cpu/dispatch.h"
+
 namespace handretarget {
 
 namespace {
 Matrix scalar(float v) { return Matrix::Constant(1, 1, v); }
+
+// mean over all entries of (pred - target)^2, times w[j] per column when w is given; the passes
+// run on the dispatched kernels (core/cpu). Accumulated in double: a float sum over ~10^5
+// squared errors loses digits the tests can see.
+Tensor squared_error(const char* op, const Tensor& pred, const Tensor& target, const RowVector* w) {
+  auto diff = std::make_shared<Matrix>(pred.rows(), pred.cols());
+  const float inv = 1.0f / static_cast<float>(pred.shape().numel());
+  auto weights = w != nullptr ? std::make_shared<RowVector>(*w) : nullptr;
+  const double s = cpu::kernels().weighted_sq_diff(pred.value().data(), target.value().data(),
+                                                   weights ? weights->data() : nullptr,
+                                                   pred.rows(), pred.cols(), diff->data());
+  return Tensor::make_result(op, scalar(static_cast<float>(s) * inv), {pred},
+                             [diff, inv, weights](Inputs& in, const Matrix& g) {
+                               if (!in[0].requires_grad()) return;
+                               Matrix d(diff->rows(), diff->cols());
+                               cpu::kernels().scale_columns(diff->data(),
+                                                            weights ? weights->data() : nullptr,
+                                                            2.0f * inv * g(0, 0), d.rows(),
+                                                            d.cols(), d.data());
+                               in[0].accumulate_grad(d);
+                             });
+}
 }  // namespace
 
 Tensor sum(const Tensor& a) {
@@ -25,14 +51,7 @@ Tensor mse(const Tensor& pred, const Tensor& target) {
   if (pred.shape() != target.shape()) {
     throw_shape_error("mse", "pred", pred.shape(), "target", target.shape(), "shapes must match");
   }
-  auto diff = std::make_shared<Matrix>(pred.value() - target.value());
-  const float inv = 1.0f / static_cast<float>(pred.shape().numel());
-  // Accumulate in double: a float sum over ~10^5 squared errors loses digits the tests can see.
-  const double s = diff->cast<double>().squaredNorm();
-  return Tensor::make_result("mse", scalar(static_cast<float>(s) * inv), {pred},
-                             [diff, inv](Inputs& in, const Matrix& g) {
-                               in[0].accumulate_grad(*diff * (2.0f * inv * g(0, 0)));
-                             });
+  return squared_error("mse", pred, target, nullptr);
 }
 
 Tensor weighted_mse(const Tensor& pred, const Tensor& target, const RowVector& w) {
@@ -44,16 +63,7 @@ Tensor weighted_mse(const Tensor& pred, const Tensor& target, const RowVector& w
     throw_shape_error("weighted_mse", "pred", pred.shape(), "weights", {1, w.cols()},
                       "one weight per column");
   }
-  auto diff = std::make_shared<Matrix>(pred.value() - target.value());
-  const float inv = 1.0f / static_cast<float>(pred.shape().numel());
-  const double s =
-      (diff->array().square().rowwise() * w.array()).cast<double>().sum();
-  return Tensor::make_result(
-      "weighted_mse", scalar(static_cast<float>(s) * inv), {pred},
-      [diff, inv, w](Inputs& in, const Matrix& g) {
-        in[0].accumulate_grad(
-            (diff->array().rowwise() * w.array() * (2.0f * inv * g(0, 0))).matrix());
-      });
+  return squared_error("weighted_mse", pred, target, &w);
 }
 
 }  // namespace handretarget
