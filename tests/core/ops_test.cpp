@@ -150,7 +150,7 @@ TEST_CASE("dropout mask: SplitMix64 from one key, exact thresholds, same for any
   };
   for (const float p : {0.0f, 0.1f, 0.25f, 0.3f, 0.5f, 0.9f}) {
     Rng rng(123), keys(123);
-    std::vector<float> mask(20011);
+    std::vector<float> mask(140011);  // above the two parts of 2^16 a split needs
     dropout_mask(mask.data(), static_cast<Index>(mask.size()), p, rng);
     std::uint64_t state = keys.next_u64();
     long dropped = 0;
@@ -160,10 +160,10 @@ TEST_CASE("dropout mask: SplitMix64 from one key, exact thresholds, same for any
       dropped += m == 0.0f;
     }
     CHECK(rng.next_u64() == keys.next_u64());  // exactly one draw per mask
-    // 20011 Bernoulli(p) draws: within 5 standard deviations of the mean
-    const double mean = p * 20011.0, sd = std::sqrt(20011.0 * p * (1.0 - p));
+    // 140011 Bernoulli(p) draws: within 5 standard deviations of the mean
+    const double mean = p * 140011.0, sd = std::sqrt(140011.0 * p * (1.0 - p));
     CHECK(std::abs(static_cast<double>(dropped) - mean) <= 5.0 * sd + 1e-9);
-    // Split over two threads (20011 entries: several parts), the mask is the same.
+    // Split over two threads (two parts), the mask is the same.
     std::vector<float> threaded(mask.size());
     Rng again(123);
     {

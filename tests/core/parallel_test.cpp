@@ -96,10 +96,12 @@ TEST_CASE("linear_leaky_relu: two threads are deterministic and agree with one",
 
 TEST_CASE("batch_norm split by feature columns: two threads equal one exactly, gradients check", "[core][parallel][grad]") {
   Rng rng(5);
-  const Matrix x = random_matrix(64, 48, rng), gamma = random_matrix(1, 48, rng, 0.5, 1.5),
-               beta = random_matrix(1, 48, rng), up = random_matrix(64, 48, rng);
+  // 64 x 2064 floats: above the size below which batch_norm does not split (2^17).
+  const Index c = 2064;
+  const Matrix x = random_matrix(64, c, rng), gamma = random_matrix(1, c, rng, 0.5, 1.5),
+               beta = random_matrix(1, c, rng), up = random_matrix(64, c, rng);
   const auto run = [&](bool training) {
-    Matrix rm = Matrix::Zero(1, 48), rv = Matrix::Ones(1, 48);
+    Matrix rm = Matrix::Zero(1, c), rv = Matrix::Ones(1, c);
     Tensor tx(x, true), tg(gamma, true), tb(beta, true);
     Tensor y = batch_norm(tx, tg, tb, rm, rv, training, 0.1f, 1e-5f);
     sum(mul(y, Tensor(up))).backward();

@@ -12,6 +12,12 @@
 
 namespace handretarget {
 
+namespace {
+// Parts of at least this many entries: a training batch's mask ([64, 512], ~3 us with AVX-512)
+// is generated whole on the caller, shorter than a parallel region on a busy machine.
+constexpr long kMaskPartFloats = 1L << 16;
+}  // namespace
+
 void dropout_mask(float* mask, Index n, float p, Rng& rng) {
   // Counter-based: entry i's uniform is the i-th output of SplitMix64 (Steele, Lea & Flood 2014)
   // started at one key drawn from rng, i.e. a pure function of (key, i). Unlike one sequential
@@ -25,7 +31,7 @@ void dropout_mask(float* mask, Index n, float p, Rng& rng) {
   // The generator runs on the dispatched kernels (core/cpu): 64-bit multiplies vectorise only
   // from AVX-512 on, and the mask is the same bits on every variant.
   const cpu::KernelTable& kt = cpu::kernels();
-  parallel_ranges(n, 8192, [=, &kt](long b, long e) { kt.dropout_mask(mask, b, e, key, threshold, keep_bits); });
+  parallel_ranges(n, kMaskPartFloats, [=, &kt](long b, long e) { kt.dropout_mask(mask, b, e, key, threshold, keep_bits); });
 }
 
 Tensor dropout(const Tensor& x, float p, bool training, Rng& rng) {

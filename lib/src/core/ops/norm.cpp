@@ -1,5 +1,6 @@
 #include "handretarget/core/ops/norm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -9,6 +10,15 @@
 #include "handretarget/core/parallel.h"
 
 namespace handretarget {
+
+namespace {
+// BatchNorm's column split: parts of 16 columns (one AVX-512 register) for large blocks; a
+// block below kMinSplitFloats runs whole on the caller: at the vector kernels' speed a training
+// batch's BatchNorm ([64, 512]: a few microseconds) is shorter than what a parallel region costs
+// when the worker has lost its core on a busy machine.
+constexpr long kMinSplitFloats = 1L << 17;
+long column_align(long n, long c) { return n * c >= kMinSplitFloats ? 16 : std::max(c, 1L); }
+}  // namespace
 
 Tensor batch_norm(const Tensor& x, const Tensor& gamma, const Tensor& beta, Matrix& running_mean,
                   Matrix& running_var, bool training, float momentum, float eps) {
@@ -37,7 +47,7 @@ Tensor batch_norm(const Tensor& x, const Tensor& gamma, const Tensor& beta, Matr
   Matrix out(n, c);
   const float unbias = static_cast<float>(n) / static_cast<float>(n > 1 ? n - 1 : 1);
   RowVector mean(c), var(c);
-  parallel_ranges(c, 16, [&](long c0, long c1) {
+  parallel_ranges(c, column_align(n, c), [&](long c0, long c1) {
     const long w = c1 - c0;
     const cpu::KernelTable& kt = cpu::kernels();
     if (training) {
@@ -63,7 +73,7 @@ Tensor batch_norm(const Tensor& x, const Tensor& gamma, const Tensor& beta, Matr
         const bool need_x = in[0].requires_grad();
         RowVector dgamma(in[1].requires_grad() ? cols : 0), dbeta(in[2].requires_grad() ? cols : 0);
         Matrix dx(need_x ? rows : 0, need_x ? cols : 0);
-        parallel_ranges(cols, 16, [&](long c0, long c1) {
+        parallel_ranges(cols, column_align(rows, cols), [&](long c0, long c1) {
           // dx = rstd/N * (N dxhat - sum(dxhat) - xhat * sum(dxhat * xhat)) in training, the
           // batch statistics' own dependence on x included; rstd dxhat in eval.
           cpu::kernels().batch_norm_backward(
