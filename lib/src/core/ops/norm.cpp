@@ -60,8 +60,9 @@ Tensor batch_norm(const Tensor& x, const Tensor& gamma, const Tensor& beta, Matr
       mean.segment(c0, w) = running_mean.row(0).segment(c0, w);
       var.segment(c0, w) = running_var.row(0).segment(c0, w);
     }
-    auto rs = rstd->segment(c0, w);
-    rs = (var.segment(c0, w).array() + eps).rsqrt().matrix();
+    // Correctly rounded 1 / sqrt, the same in every build (Eigen's rsqrt is an approximation
+    // with a Newton step whose last bits depend on the build's instruction set).
+    for (long j = c0; j < c1; ++j) (*rstd)(j) = 1.0f / std::sqrt(var(j) + eps);
     kt.batch_norm_apply(x.value().data() + c0, n, w, c, mean.data() + c0, rstd->data() + c0,
                         gamma.value().data() + c0, beta.value().data() + c0, xhat->data() + c0,
                         out.data() + c0);
