@@ -19,6 +19,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -75,13 +76,18 @@ class PackedArena {
   void pack(const std::vector<PackedDense*>& layers) {
     Index total = 0;
     for (const PackedDense* l : layers) total += l->weight_floats();
-    buf_.resize(total);
+    // Start on a 64-byte boundary ourselves: Eigen aligns to 16 bytes only in a build for
+    // baseline x86-64, and an AVX-512 kernel's panel loads then straddle cache lines (the
+    // default build's FCNN plan took 6.3 us against the native build's 3.8 us for that alone).
+    buf_.resize(total + kPanel);
+    const auto misaligned = reinterpret_cast<std::uintptr_t>(buf_.data()) % 64;
+    float* base = buf_.data() + (misaligned == 0 ? 0 : (64 - misaligned) / sizeof(float));
     Index at = 0;
     for (PackedDense* l : layers) {
       const Index n = l->weight_floats();  // a multiple of 16: panels stay 64-byte aligned
-      std::copy(l->weights(), l->weights() + n, buf_.data() + at);
+      std::copy(l->weights(), l->weights() + n, base + at);
       l->w.resize(0);
-      l->arena_w = buf_.data() + at;
+      l->arena_w = base + at;
       at += n;
     }
   }
