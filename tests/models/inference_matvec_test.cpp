@@ -4,6 +4,7 @@
 // are not multiples of the 16-output panel, one row and several, with and without bias, residual
 // and LeakyReLU. Outputs past out must stay untouched.
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -151,5 +152,22 @@ TEST_CASE("Packed dense kernel: fused GELU equals the separate GELU pass of the 
       const double margin = v == cpu::Variant::baseline ? 1e-7 : 8.0 * 0.5 * 6.0 / (1 << 23);
       CHECK(y[i] == Approx(want[i]).margin(margin).epsilon(1e-6));
     }
+  }
+}
+
+TEST_CASE("PackedArena: every layer's panels start on a 64-byte boundary in any build",
+          "[models][inference][matvec]") {
+  // Eigen aligns its buffers to 16 bytes only in a baseline x86-64 build; the AVX-512 kernel's
+  // panel loads must not straddle cache lines. Eight arenas of odd sizes: a 16-byte aligned
+  // buffer lands on a 64-byte boundary by chance in one case of four.
+  for (Index in = 3; in < 11; ++in) {
+    const Matrix w1 = Matrix::Ones(in + 2, in), w2 = Matrix::Ones(5, in + 2);
+    PackedDense d1(w1, nullptr), d2(w2, nullptr);
+    inference::PackedArena arena;
+    arena.pack({&d1, &d2});
+    CAPTURE(in);
+    CHECK(reinterpret_cast<std::uintptr_t>(d1.weights()) % 64 == 0);
+    CHECK(reinterpret_cast<std::uintptr_t>(d2.weights()) % 64 == 0);
+    CHECK(d1.weights()[0] == 1.0f);
   }
 }
