@@ -16,11 +16,15 @@ option(HANDRETARGET_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 include(GNUInstallDirs)
 
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(nlohmann_json 3.10 REQUIRED)
+if(CMAKE_CROSSCOMPILING)
+  include(cmake/host_headers.cmake)
+else()
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  find_package(nlohmann_json 3.10 REQUIRED)
+  find_path(FCCP_INCLUDE_DIR NAMES libfccp/csv.h REQUIRED
+            DOC "fast-cpp-csv-parser (Debian libfccp-dev)")
+endif()
 find_package(Threads REQUIRED)
-find_path(FCCP_INCLUDE_DIR NAMES libfccp/csv.h REQUIRED
-          DOC "fast-cpp-csv-parser (Debian libfccp-dev)")
 
 # Flags shared by every target of ours (not by dependencies).
 add_library(handretarget_warnings INTERFACE)

@@ -1,6 +1,8 @@
 # handretarget-predict (serve / csv / info) and handretarget-loadgen. Asio is standalone and
 # header-only (Debian libasio-dev); only server.cpp and loadgen.cpp include it.
-find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED DOC "standalone Asio (Debian libasio-dev)")
+if(NOT ASIO_INCLUDE_DIR)
+  find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED DOC "standalone Asio (Debian libasio-dev)")
+endif()
 
 add_library(handretarget_asio INTERFACE)
 target_include_directories(handretarget_asio SYSTEM INTERFACE ${ASIO_INCLUDE_DIR})
