@@ -9,7 +9,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/suite.h"
 #include "handretarget/train/svg_plot.h"

@@ -10,7 +10,7 @@
 #include <catch2/catch.hpp>
 
 #include "fuzz/fuzz_inputs.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 
 namespace fs = std::filesystem;
 

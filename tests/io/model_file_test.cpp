@@ -5,7 +5,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/data/synthetic.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/io/model_file.h"
 #include "handretarget/io/sha256.h"
 #include "handretarget/io/trained_model.h"

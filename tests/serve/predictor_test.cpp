@@ -13,7 +13,7 @@
 #include "handretarget/data/dataset.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/serve/predictor.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "serve/serve_test_util.h"
 
 using namespace handretarget;

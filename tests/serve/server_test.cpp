@@ -19,7 +19,7 @@
 
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "serve/serve_test_util.h"
 #include "serve/server_process.h"
 

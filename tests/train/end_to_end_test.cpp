@@ -7,7 +7,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/data/synthetic.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/train/trainer.h"
 
 using namespace handretarget;

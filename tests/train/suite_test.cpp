@@ -5,7 +5,7 @@
 
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/suite.h"
 

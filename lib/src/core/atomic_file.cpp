@@ -1,4 +1,4 @@
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 
 #include <cerrno>
 #include <cstdio>

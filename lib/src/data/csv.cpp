@@ -1,17 +1,11 @@
 #include "handretarget/data/csv.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <filesystem>
 #include <string_view>
-#include <system_error>
 
 // NOTE: Debian's libfccp-dev is a 2016 snapshot of fast-cpp-csv-parser with three known problems;
 // this file is its only user, and guards each one:
@@ -32,6 +26,7 @@
 #include <limits>
 #include <libfccp/csv.h>
 
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/core/errors.h"
 
 namespace handretarget {
@@ -423,22 +418,6 @@ Recording parse_owned(const std::string& name, std::string& data, const CsvOptio
   return rec;
 }
 
-std::string read_file(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) {
-    throw IoError("cannot open '" + path + "' for reading: " + std::strerror(errno));
-  }
-  std::string data;
-  char buf[1 << 16];
-  std::size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, f)) > 0) data.append(buf, got);
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;
-  std::fclose(f);
-  if (failed) throw IoError("cannot read '" + path + "': " + std::strerror(err));
-  return data;
-}
-
 // The shortest text that reads back to exactly v (std::to_chars, locale-independent). Values
 // that came from text (a loaded file, the synthetic generator's 7 significant digits) stay short.
 void append_number(std::string& out, double v) {
@@ -543,22 +522,7 @@ void write_recording(const std::string& path, const Recording& rec) {
     }
   }
 
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) throw IoError("cannot open '" + tmp + "' for writing: " + std::strerror(errno));
-  const bool ok = std::fwrite(out.data(), 1, out.size(), f) == out.size() && std::fflush(f) == 0 &&
-                  ::fsync(fileno(f)) == 0;
-  const int err = errno;
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    throw IoError("cannot write '" + tmp + "': " + std::strerror(err));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw IoError("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
-  }
+  write_file_atomically(path, out);
 }
 
 }  // namespace handretarget

@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "handretarget/core/errors.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/io/model_file.h"
 
 namespace handretarget {

@@ -6,7 +6,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/data/hand_layout.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 
 namespace handretarget {
 

@@ -2,7 +2,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/train/losses.h"
 
 namespace handretarget {

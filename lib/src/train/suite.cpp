@@ -12,7 +12,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/svg_plot.h"
 #include "handretarget/train/trainer.h"

@@ -11,7 +11,7 @@
 #include "handretarget/core/random.h"
 #include "handretarget/data/dataset.h"
 #include "handretarget/data/filter.h"
-#include "handretarget/io/atomic_file.h"
+#include "handretarget/core/atomic_file.h"
 #include "handretarget/train/baseline.h"
 #include "handretarget/train/losses.h"
 #include "handretarget/train/metrics.h"

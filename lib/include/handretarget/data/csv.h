@@ -53,7 +53,7 @@ Recording parse_recording(const std::string& name, const char* begin, const char
 // Writes the Unity logger format: "TimeStamp, Joint1Tx,Joint1Ty,...,ThumbAbduction" when the
 // recording has timestamps, "Joint1Tx,Joint1Ty,...,ThumbAbduction" otherwise; '\n' line ends;
 // each number printed in the shortest form that reads back to exactly the same double, with a
-// '.' decimal point whatever the locale. Writes path + ".tmp" and renames it, so
+// '.' decimal point whatever the locale. Written atomically (core/atomic_file.h), so
 // a reader never sees a half-written file. ShapeError if the recording's parts disagree in size.
 void write_recording(const std::string& path, const Recording& recording);
 
