@@ -23,7 +23,9 @@ namespace handretarget {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using Indices = std::vector<Index>;
+// The data layer's row-index type (dataset.h, split.h); not Eigen::Index, which is long long on
+// Windows (LLP64) where long is 32 bits.
+using Indices = std::vector<long>;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
