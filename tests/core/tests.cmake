@@ -6,3 +6,4 @@ target_sources(handretarget_tests PRIVATE
 )
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/geometry_ops_test.cpp)
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/parallel_test.cpp)
+target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/paths_test.cpp)

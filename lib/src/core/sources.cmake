@@ -5,6 +5,7 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/parallel.cpp
   ${CMAKE_CURRENT_LIST_DIR}/json_reader.cpp
   ${CMAKE_CURRENT_LIST_DIR}/atomic_file.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/paths.cpp
   ${CMAKE_CURRENT_LIST_DIR}/ops/elementwise.cpp
   ${CMAKE_CURRENT_LIST_DIR}/ops/matmul.cpp
   ${CMAKE_CURRENT_LIST_DIR}/ops/reduce.cpp

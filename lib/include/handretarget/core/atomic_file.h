@@ -1,5 +1,7 @@
 // Writing files so that a crash or interruption never leaves a half-written result:
-// write "<path>.tmp" in the same directory, flush to disk, then rename over <path>.
+// write "<path>.tmp" in the same directory, flush to disk, then rename over <path> (POSIX
+// fsync + rename; Windows FlushFileBuffers + MoveFileExW(REPLACE_EXISTING | WRITE_THROUGH)).
+// Paths are UTF-8 (core/paths.h).
 #pragma once
 
 #include <string>
