@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/cli.h"
+#include "common/utf8_args.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/serve/glove_inputs.h"
@@ -153,6 +154,8 @@ int run_info(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  hr::app::Utf8Args utf8(argc, argv);
+  argv = utf8.argv();
   return hr::cli::run_main("handretarget-predict", kUsage, argc, argv, [&](const std::string& cmd) {
     if (cmd == "serve") return run_serve(argc, argv);
     if (cmd == "csv") return run_csv(argc, argv);

@@ -6,10 +6,12 @@
 #include <iostream>
 
 #include "common/cli.h"
+#include "common/utf8_args.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/core/atomic_file.h"
+#include "handretarget/core/paths.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/suite.h"
 #include "handretarget/train/svg_plot.h"
@@ -94,7 +96,7 @@ void print_figures(const nlohmann::json& m) {
 }
 
 void write_plots(const std::string& dir, const nlohmann::json& m) {
-  fs::create_directories(dir);
+  fs::create_directories(hr::utf8_path(dir));
   if (m.contains("history")) {
     hr::Series tr{"train loss", {}, {}}, va{m.value("selection", "validation") + " loss", {}, {}};
     for (const auto& h : m["history"]) {
@@ -275,6 +277,8 @@ int run_suite_cmd(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  hr::app::Utf8Args utf8(argc, argv);
+  argv = utf8.argv();
   return hr::cli::run_main("handretarget-train", kUsage, argc, argv, [&](const std::string& cmd) {
     if (cmd == "eval") return run_eval(argc, argv);
     if (cmd == "synth") return run_synth(argc, argv);
