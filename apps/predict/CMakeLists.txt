@@ -8,8 +8,17 @@ add_library(handretarget_asio INTERFACE)
 target_include_directories(handretarget_asio SYSTEM INTERFACE ${ASIO_INCLUDE_DIR})
 target_compile_definitions(handretarget_asio INTERFACE ASIO_STANDALONE ASIO_NO_DEPRECATED)
 target_link_libraries(handretarget_asio INTERFACE Threads::Threads)
+if(WIN32)
+  # Winsock; Windows 10 and later (asio picks its APIs by _WIN32_WINNT).
+  target_compile_definitions(handretarget_asio INTERFACE _WIN32_WINNT=0x0A00 WIN32_LEAN_AND_MEAN NOMINMAX)
+  target_link_libraries(handretarget_asio INTERFACE ws2_32 mswsock)
+  set(HANDRETARGET_SERVER_PLATFORM platform_windows.cpp)
+else()
+  set(HANDRETARGET_SERVER_PLATFORM platform_posix.cpp)
+endif()
 
-add_executable(handretarget-predict main.cpp server.cpp)
+add_executable(handretarget-predict main.cpp server.cpp ${HANDRETARGET_SERVER_PLATFORM}
+               ${PROJECT_SOURCE_DIR}/apps/common/utf8_args.cpp)
 target_include_directories(handretarget-predict PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_link_libraries(handretarget-predict PRIVATE handretarget::handretarget handretarget_warnings
                       handretarget_tuning handretarget_asio)

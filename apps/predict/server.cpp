@@ -1,9 +1,7 @@
 #include "server.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -11,12 +9,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include <fcntl.h>
-#include <sys/resource.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <asio.hpp>
+
+#include "platform.h"
 
 namespace handretarget::app {
 
@@ -30,10 +25,6 @@ using Clock = std::chrono::steady_clock;
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }
-
-// Descriptors the server holds besides its clients: stdio, epoll, its eventfd and timerfd, the
-// signal pipe, the listening socket and the spare (Server::spare_fd_), with room to spare.
-constexpr int kFdsBesideClients = 16;
 
 void check_range(const char* flag, double value, double max, const char* unit, const char* zero) {
   // Written so that NaN fails too.
@@ -102,13 +93,10 @@ class Server {
   Server(const Predictor& predictor, const ServerOptions& options)
       : predictor_(predictor),
         options_(options),
-        // One thread, no async resolve, one signal_set: asio may drop all its locking, so the
-        // request path takes no lock at all (asio's concurrency_hint.hpp lists the conditions).
-        io_(ASIO_CONCURRENCY_HINT_UNSAFE),
+        io_(platform::io_concurrency_hint()),
         acceptor_(io_),
-        // SIGHUP (the terminal went away) drains like SIGTERM: its default action would kill the
-        // process with replies still queued.
-        signals_(io_, SIGINT, SIGTERM, SIGHUP),
+        // Before the ready line: a stop request from then on drains instead of killing.
+        stop_requests_(io_, [this](int sig) { on_stop_request(sig); }),
         sweep_(io_),
         slots_(static_cast<std::size_t>(std::max(options.max_clients, 0))) {}
 
@@ -125,34 +113,27 @@ class Server {
     const tcp::endpoint ep(addr, options_.port);
     const std::string where = host + ":" + std::to_string(options_.port);
     acceptor_.open(ep.protocol(), ec);
-    if (ec) throw std::runtime_error("cannot open a socket for " + where + ": " + ec.message());
-    // Lets a restarted server bind while old connections sit in TIME_WAIT; on Linux it does not
-    // let two servers listen on one port (that would need SO_REUSEPORT).
-    acceptor_.set_option(tcp::acceptor::reuse_address(true), ec);
+    if (ec) throw std::runtime_error("cannot open a socket for " + where + ": " + platform::error_text(ec));
+    platform::claim_port(acceptor_, ec);
+    if (ec) throw std::runtime_error("cannot open a socket for " + where + ": " + platform::error_text(ec));
     acceptor_.bind(ep, ec);
     if (ec) {
       std::string hint = ec == asio::error::address_in_use ? " (port in use: is another server running? pick another --port)" : "";
-      throw std::runtime_error("cannot listen on " + where + ": " + ec.message() + hint);
+      throw std::runtime_error("cannot listen on " + where + ": " + platform::error_text(ec) + hint);
     }
     acceptor_.listen(asio::socket_base::max_listen_connections, ec);
     if (ec) {
-      throw std::runtime_error("cannot listen on " + where + ": " + ec.message());
+      throw std::runtime_error("cannot listen on " + where + ": " + platform::error_text(ec));
     }
-    // shed_at_fd_limit() calls accept() itself and must never block.
+    // DescriptorReserve::shed() calls accept() itself and must never block.
     acceptor_.non_blocking(true, ec);
-    if (ec) throw std::runtime_error("cannot listen on " + where + ": " + ec.message());
-    spare_fd_ = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+    if (ec) throw std::runtime_error("cannot listen on " + where + ": " + platform::error_text(ec));
     const tcp::endpoint bound = acceptor_.local_endpoint(ec);
     return host + " port " + std::to_string(bound.port());
   }
 
-  ~Server() {
-    if (spare_fd_ >= 0) ::close(spare_fd_);
-  }
-
   ServerStats run() {
     accept();
-    wait_signal();
     arm_sweep();
     if (options_.busy_poll_us <= 0) {
       io_.run();
@@ -188,8 +169,7 @@ class Server {
     acceptor_.async_accept([this](const asio::error_code& ec, tcp::socket socket) {
       if (stopping_) return;
       if (ec) {
-        const bool out_of_fds = ec == asio::error::no_descriptors ||
-                                (ec.category() == asio::system_category() && ec.value() == ENFILE);
+        const bool out_of_fds = platform::DescriptorReserve::out_of_descriptors(ec);
         if (out_of_fds && shed_at_fd_limit()) {
           accept();
           return;
@@ -207,28 +187,12 @@ class Server {
   }
 
   // Out of descriptors, the pending connections would wait unanswered in the listen queue (the
-  // client sees a connected socket and no reply). The spare descriptor makes room for one accept
-  // at a time, so each is closed at once, the client sees EOF and can retry; then the spare is
-  // taken back (the trick of libev's documentation and libuv's uv__emfile_trick). Returns false if nothing could be accepted.
+  // client sees a connected socket and no reply): close them at once (platform.h). Returns false
+  // if nothing could be accepted.
   bool shed_at_fd_limit() {
-    if (spare_fd_ >= 0) {
-      ::close(spare_fd_);
-      spare_fd_ = -1;
-    }
-    bool shed = false;
-    // Bounded so that a flood of connects cannot starve the connected clients' handlers.
-    for (int i = 0; i < 1000; ++i) {
-      const int fd = ::accept(acceptor_.native_handle(), nullptr, nullptr);
-      if (fd < 0) {
-        if (errno == EINTR || errno == ECONNABORTED) continue;
-        break;  // EAGAIN: the queue is empty; EMFILE: no spare to use
-      }
-      ::close(fd);
-      ++stats_.fd_limit;
-      shed = true;
-    }
-    spare_fd_ = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-    return shed;
+    const std::uint64_t shed = reserve_.shed(acceptor_);
+    stats_.fd_limit += shed;
+    return shed > 0;
   }
 
   // Every slot taken: the connection that has gone longest without a complete request, if it is
@@ -273,33 +237,29 @@ class Server {
     }
   }
 
-  void wait_signal() {
-    signals_.async_wait([this](const asio::error_code& ec, int sig) {
-      if (ec) return;
-      if (stopping_) {
-        std::fprintf(stderr, "handretarget-predict: second signal (%d): exiting now\n", sig);
-        std::fflush(stderr);
-        std::_Exit(2);
-      }
-      stopping_ = true;
-      drain_deadline_ = Clock::now() + seconds(options_.drain_timeout_s);
-      asio::error_code ignored;
-      acceptor_.close(ignored);
-      if (accept_retry_) accept_retry_->cancel();
-      for (auto& c : slots_) {
-        if (!c) continue;
-        auto keep = c;  // drain() may close the connection and release its slot
-        keep->drain();
-      }
-      wait_signal();  // keep listening for the forcing second signal
-      finish_if_done();
-    });
+  void on_stop_request(int sig) {
+    if (stopping_) {
+      std::fprintf(stderr, "handretarget-predict: second signal (%d): exiting now\n", sig);
+      std::fflush(stderr);
+      std::_Exit(2);
+    }
+    stopping_ = true;
+    drain_deadline_ = Clock::now() + seconds(options_.drain_timeout_s);
+    asio::error_code ignored;
+    acceptor_.close(ignored);
+    if (accept_retry_) accept_retry_->cancel();
+    for (auto& c : slots_) {
+      if (!c) continue;
+      auto keep = c;  // drain() may close the connection and release its slot
+      keep->drain();
+    }
+    finish_if_done();
   }
 
   void finish_if_done() {
     if (stopping_ && active_ == 0) {
       sweep_.cancel();
-      signals_.cancel();
+      stop_requests_.cancel();
     }
   }
 
@@ -333,10 +293,10 @@ class Server {
   ServerOptions options_;
   asio::io_context io_;
   tcp::acceptor acceptor_;
-  asio::signal_set signals_;
+  platform::StopRequests stop_requests_;
   asio::steady_timer sweep_;
   std::unique_ptr<asio::steady_timer> accept_retry_;
-  int spare_fd_ = -1;  // a descriptor held back for shed_at_fd_limit()
+  platform::DescriptorReserve reserve_;
   std::vector<std::shared_ptr<Connection>> slots_;
   int active_ = 0;
   bool stopping_ = false;
@@ -521,38 +481,10 @@ void validate(const ServerOptions& o) {
   check_range("--busy-poll", o.busy_poll_us, kMaxBusyPollUs, "microseconds", " (0 = always sleep)");
 }
 
-namespace {
-
-// Every client needs a descriptor. Like Redis, raise the soft limit as far as the hard limit
-// allows; if that is still short, say so: clients past it are closed at once (shed_at_fd_limit).
-void ensure_fd_limit(int max_clients) {
-  rlimit rl{};
-  if (::getrlimit(RLIMIT_NOFILE, &rl) != 0) return;
-  const rlim_t need = static_cast<rlim_t>(max_clients) + kFdsBesideClients;
-  if (rl.rlim_cur == RLIM_INFINITY || rl.rlim_cur >= need) return;
-  const rlim_t hard = rl.rlim_max;
-  rlimit raised = rl;
-  raised.rlim_cur = hard == RLIM_INFINITY ? need : std::min(need, hard);
-  if (raised.rlim_cur > rl.rlim_cur && ::setrlimit(RLIMIT_NOFILE, &raised) == 0) rl = raised;
-  if (rl.rlim_cur < need) {
-    const long room = std::max(0L, static_cast<long>(rl.rlim_cur) - kFdsBesideClients);
-    std::fprintf(stderr,
-                 "handretarget-predict: warning: the open-file limit is %ld descriptors (ulimit -n, and its hard "
-                 "limit), room for at least %ld of --max-clients %d; clients past it are closed at once\n",
-                 static_cast<long>(rl.rlim_cur), room, max_clients);
-    std::fflush(stderr);
-  }
-}
-
-}  // namespace
-
 ServerStats run_server(const Predictor& predictor, const ServerOptions& options,
                        const std::function<void(const std::string& address)>& on_ready) {
   validate(options);
-#ifdef SIGPIPE
-  std::signal(SIGPIPE, SIG_IGN);  // belt and braces: asio sends with MSG_NOSIGNAL too
-#endif
-  ensure_fd_limit(options.max_clients);
+  platform::prepare_process(options.max_clients);
   // Per-connection allocations are caught where they happen (that client is dropped); this turns
   // a failure anywhere else into one line instead of a bare "std::bad_alloc".
   try {

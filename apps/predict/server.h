@@ -3,8 +3,8 @@
 // One asio event loop on one thread serves every connection with non-blocking sockets. Each
 // connection owns a FrameAssembler, an InputSanitizer and a Predictor::Stream, so a request
 // costs one read and one write syscall in the common case and no heap allocation or lock in our
-// code. Limits and shutdown behaviour are in docs/wire-protocol.md. Porting to Windows means
-// swapping only this layer's POSIX bits (SIGPIPE, the signal numbers); asio itself is portable.
+// code. Limits and shutdown behaviour are in docs/wire-protocol.md. What differs between POSIX
+// and Windows (stop requests, port claiming, the descriptor limit) is in platform.h.
 #pragma once
 
 #include <cstddef>
