@@ -1,4 +1,13 @@
-find_package(Catch2 2 REQUIRED)
+if(CMAKE_CROSSCOMPILING)
+  # Catch2 from the build machine's headers (cmake/host_headers.cmake), with its main() built for
+  # the target.
+  add_library(handretarget_catch2_main STATIC support/catch2_main.cpp)
+  target_include_directories(handretarget_catch2_main SYSTEM PUBLIC ${HANDRETARGET_HOST_INCLUDE})
+  add_library(Catch2::Catch2WithMain ALIAS handretarget_catch2_main)
+  list(APPEND CMAKE_MODULE_PATH /usr/lib/cmake/Catch2)
+else()
+  find_package(Catch2 2 REQUIRED)
+endif()
 include(Catch)
 
 add_executable(handretarget_tests)
@@ -11,6 +20,14 @@ foreach(layer core nn models data synergy io train serve fuzz)
 endforeach()
 target_link_libraries(handretarget_tests PRIVATE handretarget::handretarget Catch2::Catch2WithMain
                       handretarget_warnings handretarget_tuning)
+# Running the apps as child processes (server tests, interrupted training): one file per system.
+if(WIN32)
+  target_sources(handretarget_tests PRIVATE support/child_process_windows.cpp)
+  target_compile_definitions(handretarget_tests PRIVATE _WIN32_WINNT=0x0A00 WIN32_LEAN_AND_MEAN NOMINMAX)
+  target_link_libraries(handretarget_tests PRIVATE ws2_32 psapi)
+else()
+  target_sources(handretarget_tests PRIVATE support/child_process_posix.cpp)
+endif()
 # Tests find the real recordings (if present) and the project's own files through these.
 target_compile_definitions(handretarget_tests PRIVATE
   HANDRETARGET_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -18,7 +35,7 @@ target_compile_definitions(handretarget_tests PRIVATE
 catch_discover_tests(handretarget_tests
   PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
-foreach(extra apps package unity)
+foreach(extra apps package unity windows)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra}/tests.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${extra}/tests.cmake)
   endif()

@@ -3,6 +3,15 @@
 // versions; counting is armed only on the measuring thread, inside a scope.
 #include <cstdlib>
 #include <new>
+#ifdef _WIN32
+#include <malloc.h>
+#endif
+
+// MinGW's GCC inlines these operator deletes into library code whose operator new it cannot see
+// and calls the pair mismatched; it is matched by construction (malloc/free, _aligned_*).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -33,6 +42,15 @@ class AllocationCounter {
   long count() const { return t_allocations; }
 };
 
+#ifdef _WIN32
+// The Microsoft C runtime has no aligned_alloc; its aligned blocks need their own free.
+void* aligned_block(std::size_t al, std::size_t n) { return _aligned_malloc(n, al); }
+void free_aligned(void* p) { _aligned_free(p); }
+#else
+void* aligned_block(std::size_t al, std::size_t n) { return std::aligned_alloc(al, (n + al - 1) / al * al); }
+void free_aligned(void* p) { std::free(p); }
+#endif
+
 }  // namespace
 
 void* operator new(std::size_t n) {
@@ -49,7 +67,7 @@ void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return :
 void* operator new(std::size_t n, std::align_val_t a) {
   note_allocation();
   const std::size_t al = static_cast<std::size_t>(a);
-  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
+  if (void* p = aligned_block(al, n)) return p;
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n, std::align_val_t a) { return ::operator new(n, a); }
@@ -57,10 +75,10 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { free_aligned(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { free_aligned(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { free_aligned(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { free_aligned(p); }
 
 #if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 // Eigen's dynamic matrices call malloc directly. glibc lets a program interpose malloc; these

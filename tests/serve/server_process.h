@@ -1,23 +1,26 @@
-// POSIX helpers for the server tests: run handretarget-predict as a child process, and small
-// loopback clients with a timeout on every wait. Every loop is bounded in count and time.
+// Helpers for the server tests: run handretarget-predict as a child process
+// (support/child_process.h), and small loopback clients with a timeout on every wait. Every loop
+// is bounded in count and time. POSIX sockets or Winsock; the few differences are the short
+// #ifdef blocks in TestClient.
 #pragma once
 
+#ifdef _WIN32
+#include <winsock2.h>
+#include <ws2tcpip.h>
+#else
 #include <arpa/inet.h>
-#include <dirent.h>
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
-#include <signal.h>
-#include <sys/resource.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
+#endif
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
-#include <fstream>
 #include <optional>
 #include <regex>
 #include <stdexcept>
@@ -25,79 +28,22 @@
 #include <thread>
 #include <vector>
 
+#include "support/child_process.h"
+
 namespace handretarget::test {
-
-using TestClock = std::chrono::steady_clock;
-
-inline int remaining_ms(TestClock::time_point deadline) {
-  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - TestClock::now()).count();
-  return left < 0 ? 0 : static_cast<int>(left);
-}
-
-inline TestClock::time_point after_s(double s) {
-  return TestClock::now() + std::chrono::duration_cast<TestClock::duration>(std::chrono::duration<double>(s));
-}
-
-// Reads what is available from fd until the deadline or EOF; appends to out. Returns false at EOF.
-inline bool read_available(int fd, std::string& out, TestClock::time_point deadline) {
-  pollfd p{fd, POLLIN, 0};
-  while (::poll(&p, 1, remaining_ms(deadline)) > 0) {
-    char buf[4096];
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n <= 0) return false;
-    out.append(buf, static_cast<std::size_t>(n));
-    if (out.find('\n') != std::string::npos) return true;
-  }
-  return true;
-}
 
 class ServerProcess {
  public:
-  // max_fds > 0: the child runs with RLIMIT_NOFILE soft and hard set to it (as `prlimit -n`), so
-  // the server cannot raise it back.
-  explicit ServerProcess(const std::vector<std::string>& args, long max_fds = 0) {
-    int out[2], err[2];
-    if (::pipe2(out, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
-    pid_ = ::fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      ::dup2(out[1], STDOUT_FILENO);
-      ::dup2(err[1], STDERR_FILENO);
-      if (max_fds > 0) {
-        const rlimit rl{static_cast<rlim_t>(max_fds), static_cast<rlim_t>(max_fds)};
-        if (::setrlimit(RLIMIT_NOFILE, &rl) != 0) ::_exit(126);
-      }
-      std::vector<char*> argv;
-      std::string bin = HANDRETARGET_PREDICT_BIN;
-      argv.push_back(bin.data());
-      std::vector<std::string> copy = args;
-      for (auto& a : copy) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(bin.c_str(), argv.data());
-      ::_exit(127);
-    }
-    ::close(out[1]);
-    ::close(err[1]);
-    out_fd_ = out[0];
-    err_fd_ = err[0];
-  }
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
-  ~ServerProcess() {
-    if (running()) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-    ::close(out_fd_);
-    ::close(err_fd_);
-  }
+  // max_fds > 0 (POSIX only): the child runs with RLIMIT_NOFILE soft and hard set to it.
+  explicit ServerProcess(const std::vector<std::string>& args, long max_fds = 0)
+      : child_(HANDRETARGET_PREDICT_BIN, args, max_fds) {}
 
   // Waits for the ready line "... listening on ADDR port N; ..." and returns N (0 on failure).
   int wait_ready(double timeout_s = 10.0) {
     const auto deadline = after_s(timeout_s);
     static const std::regex port_re(R"(listening on \S+ port (\d+))");
     while (TestClock::now() < deadline) {
-      const bool open = read_available(out_fd_, stdout_, deadline);
+      const bool open = child_.read_some(ChildProcess::Stream::kStdout, stdout_, deadline);
       std::smatch m;
       if (std::regex_search(stdout_, m, port_re)) return port_ = std::stoi(m[1]);
       if (!open) break;
@@ -105,27 +51,12 @@ class ServerProcess {
     return 0;
   }
 
-  // Exit status, 128 + signal if killed by one, or nullopt if still running at the deadline.
-  std::optional<int> wait_exit(double timeout_s) {
-    const auto deadline = after_s(timeout_s);
-    for (;;) {
-      int status = 0;
-      const pid_t r = ::waitpid(pid_, &status, WNOHANG);
-      if (r == pid_) {
-        exited_ = true;
-        if (WIFEXITED(status)) return WEXITSTATUS(status);
-        if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-        return -1;
-      }
-      if (TestClock::now() >= deadline) return std::nullopt;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-  }
+  std::optional<int> wait_exit(double timeout_s) { return child_.wait_exit(timeout_s); }
 
   std::string read_stderr(double timeout_s = 1.0) {
     const auto deadline = after_s(timeout_s);
     std::string s;
-    while (read_available(err_fd_, s, deadline) && TestClock::now() < deadline) {
+    while (child_.read_some(ChildProcess::Stream::kStderr, s, deadline) && TestClock::now() < deadline) {
     }
     return s;
   }
@@ -133,25 +64,22 @@ class ServerProcess {
   // Everything printed on stdout so far, waiting for EOF (the process exited) up to the timeout.
   const std::string& read_stdout(double timeout_s = 2.0) {
     const auto deadline = after_s(timeout_s);
-    while (read_available(out_fd_, stdout_, deadline) && TestClock::now() < deadline) {
+    while (child_.read_some(ChildProcess::Stream::kStdout, stdout_, deadline) && TestClock::now() < deadline) {
     }
     return stdout_;
   }
-  void signal(int sig) const { ::kill(pid_, sig); }
-  bool running() const { return !exited_ && pid_ > 0; }
-  pid_t pid() const { return pid_; }
+  void stop() { child_.terminate(); }       // SIGTERM / Ctrl+C
+  void interrupt() { child_.interrupt(); }  // SIGINT / Ctrl+C
+#ifndef _WIN32
+  void signal(int sig) { child_.signal(sig); }
+#endif
+  bool running() const { return child_.running(); }
   int port() const { return port_; }
+  ChildProcess& process() { return child_; }
 
-  // Open descriptors of the server process (sockets included).
-  int fd_count() const {
-    int n = 0;
-    const std::string dir = "/proc/" + std::to_string(pid_) + "/fd";
-    if (DIR* d = ::opendir(dir.c_str())) {
-      while (dirent* e = ::readdir(d)) n += e->d_name[0] != '.';
-      ::closedir(d);
-    }
-    return n;
-  }
+  // Open descriptors (POSIX) or handles (Windows) of the server process, sockets included; -1
+  // if the system does not tell (Wine).
+  int fd_count() const { return child_.handle_count(); }
   // Waits until fd_count() == target; returns the last count seen.
   int wait_fd_count(int target, double timeout_s) const {
     const auto deadline = after_s(timeout_s);
@@ -162,61 +90,98 @@ class ServerProcess {
     }
     return n;
   }
-  long rss_kib() const {
-    std::ifstream f("/proc/" + std::to_string(pid_) + "/status");
-    std::string line;
-    while (std::getline(f, line)) {
-      if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-    }
-    return -1;
-  }
+  long rss_kib() const { return child_.rss_kib(); }
+  double cpu_seconds() const { return child_.cpu_seconds(); }
 
  private:
-  pid_t pid_ = -1;
-  int out_fd_ = -1, err_fd_ = -1;
+  ChildProcess child_;
   int port_ = 0;
-  bool exited_ = false;
   std::string stdout_;
 };
 
-// A blocking loopback TCP client whose every wait has a deadline.
+// A loopback TCP client whose every wait has a deadline. The socket is non-blocking; waits are
+// poll() (WSAPoll on Windows).
 class TestClient {
  public:
+#ifdef _WIN32
+  using Native = SOCKET;
+  static constexpr Native kNone = INVALID_SOCKET;
+#else
+  using Native = int;
+  static constexpr Native kNone = -1;
+#endif
+
   explicit TestClient(int port, int rcvbuf = 0) {
-    fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) throw std::runtime_error("socket failed");
-    if (rcvbuf > 0) ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    fd_ = open_socket();
+    if (fd_ == kNone) throw std::runtime_error("socket failed");
+    if (rcvbuf > 0) ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, reinterpret_cast<const char*>(&rcvbuf), sizeof rcvbuf);
     int one = 1;
-    ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, reinterpret_cast<const char*>(&one), sizeof one);
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<std::uint16_t>(port));
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-      const int e = errno;
-      ::close(fd_);
-      throw std::runtime_error(std::string("connect failed: ") + std::strerror(e));
+      const std::string e = last_error_text();
+      close_native(fd_);
+      throw std::runtime_error("connect failed: " + e);
     }
+    set_non_blocking(fd_);
   }
   TestClient(const TestClient&) = delete;
   TestClient& operator=(const TestClient&) = delete;
-  TestClient(TestClient&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  TestClient(TestClient&& o) noexcept : fd_(o.fd_) { o.fd_ = kNone; }
   ~TestClient() {
-    if (fd_ >= 0) ::close(fd_);
+    if (fd_ != kNone) close_native(fd_);
   }
-  int fd() const { return fd_; }
+
+  struct Ready {
+    bool readable = false;
+    bool writable = false;
+  };
+  // Waits up to ms for the socket to become readable (EOF and errors count) and/or writable, as
+  // asked.
+  Ready wait(bool want_read, bool want_write, int ms) const {
+    pollfd p{fd_, static_cast<short>((want_read ? POLLIN : 0) | (want_write ? POLLOUT : 0)), 0};
+    if (poll_native(&p, ms) <= 0) return {};
+    return {want_read && (p.revents & (POLLIN | POLLHUP | POLLERR)) != 0,
+            want_write && (p.revents & (POLLOUT | POLLHUP | POLLERR)) != 0};
+  }
+  bool readable(int ms) const { return wait(true, false, ms).readable; }
+  bool writable(int ms) const { return wait(false, true, ms).writable; }
+  // One non-blocking send / recv: bytes moved, 0 if it would block (recv: -2 at EOF), -1 on error.
+  long try_send(const void* data, std::size_t n) {
+#ifdef _WIN32
+    const int k = ::send(fd_, static_cast<const char*>(data), static_cast<int>(std::min<std::size_t>(n, 1 << 30)), 0);
+#else
+    const ssize_t k = ::send(fd_, data, n, MSG_NOSIGNAL);
+#endif
+    if (k >= 0) return static_cast<long>(k);
+    return would_block() ? 0 : -1;
+  }
+  long try_recv(void* data, std::size_t n) {
+#ifdef _WIN32
+    const int k = ::recv(fd_, static_cast<char*>(data), static_cast<int>(std::min<std::size_t>(n, 1 << 30)), 0);
+#else
+    const ssize_t k = ::recv(fd_, data, n, 0);
+#endif
+    if (k > 0) return static_cast<long>(k);
+    if (k == 0) return -2;
+    return would_block() ? 0 : -1;
+  }
+  // Waits up to timeout_s for room, then sends what fits: bytes sent, 0 if no room came, -1 on error.
+  long send_some(const void* data, std::size_t n, double timeout_s) {
+    if (!writable(static_cast<int>(timeout_s * 1000))) return 0;
+    return try_send(data, n);
+  }
 
   bool send_all(const void* data, std::size_t n, double timeout_s = 5.0) {
     const auto deadline = after_s(timeout_s);
     const char* p = static_cast<const char*>(data);
     while (n > 0) {
-      pollfd pf{fd_, POLLOUT, 0};
-      if (::poll(&pf, 1, remaining_ms(deadline)) <= 0) return false;
-      const ssize_t k = ::send(fd_, p, n, MSG_NOSIGNAL | MSG_DONTWAIT);
-      if (k < 0) {
-        if (errno == EAGAIN || errno == EINTR) continue;
-        return false;
-      }
+      if (!writable(remaining_ms(deadline))) return false;
+      const long k = try_send(p, n);
+      if (k < 0) return false;
       p += k;
       n -= static_cast<std::size_t>(k);
     }
@@ -227,50 +192,64 @@ class TestClient {
     const auto deadline = after_s(timeout_s);
     char* p = static_cast<char*>(data);
     while (n > 0) {
-      pollfd pf{fd_, POLLIN, 0};
-      if (::poll(&pf, 1, remaining_ms(deadline)) <= 0) return false;
-      const ssize_t k = ::recv(fd_, p, n, MSG_DONTWAIT);
-      if (k == 0) return false;
-      if (k < 0) {
-        if (errno == EAGAIN || errno == EINTR) continue;
-        return false;
-      }
+      if (!readable(remaining_ms(deadline))) return false;
+      const long k = try_recv(p, n);
+      if (k < 0) return false;
       p += k;
       n -= static_cast<std::size_t>(k);
     }
     return true;
   }
   // True if nothing arrives for timeout_s.
-  bool quiet_for(double timeout_s) {
-    pollfd pf{fd_, POLLIN, 0};
-    return ::poll(&pf, 1, static_cast<int>(timeout_s * 1000)) == 0;
-  }
+  bool quiet_for(double timeout_s) { return !readable(static_cast<int>(timeout_s * 1000)); }
   // True if the peer closes (EOF or reset) before the deadline; data on the way is discarded.
   bool closed_by_peer(double timeout_s, std::size_t* discarded = nullptr) {
     const auto deadline = after_s(timeout_s);
     for (;;) {
-      pollfd pf{fd_, POLLIN, 0};
-      if (::poll(&pf, 1, remaining_ms(deadline)) <= 0) return false;
+      if (!readable(remaining_ms(deadline))) return false;
       char buf[65536];
-      const ssize_t k = ::recv(fd_, buf, sizeof buf, MSG_DONTWAIT);
-      if (k == 0) return true;
-      if (k < 0) {
-        if (errno == EAGAIN || errno == EINTR) continue;
-        return true;  // ECONNRESET
-      }
-      if (discarded) *discarded += static_cast<std::size_t>(k);
+      const long k = try_recv(buf, sizeof buf);
+      if (k == -2 || k == -1) return true;  // EOF or ECONNRESET
+      if (k > 0 && discarded) *discarded += static_cast<std::size_t>(k);
     }
   }
   // Abortive close: SO_LINGER {1, 0} makes close() send a RST.
   void reset() {
     linger l{1, 0};
-    ::setsockopt(fd_, SOL_SOCKET, SO_LINGER, &l, sizeof l);
-    ::close(fd_);
-    fd_ = -1;
+    ::setsockopt(fd_, SOL_SOCKET, SO_LINGER, reinterpret_cast<const char*>(&l), sizeof l);
+    close_native(fd_);
+    fd_ = kNone;
   }
 
  private:
-  int fd_ = -1;
+  // Not inherited: a server started later must not hold this client's connection open.
+#ifdef _WIN32
+  static Native open_socket() {
+    static const bool started = [] {
+      WSADATA w;
+      return ::WSAStartup(MAKEWORD(2, 2), &w) == 0;
+    }();
+    if (!started) throw std::runtime_error("WSAStartup failed");
+    return ::WSASocketW(AF_INET, SOCK_STREAM, IPPROTO_TCP, nullptr, 0, WSA_FLAG_OVERLAPPED | WSA_FLAG_NO_HANDLE_INHERIT);
+  }
+  static void set_non_blocking(Native s) {
+    u_long one = 1;
+    ::ioctlsocket(s, FIONBIO, &one);
+  }
+  static int poll_native(pollfd* p, int ms) { return ::WSAPoll(p, 1, ms); }
+  static void close_native(Native s) { ::closesocket(s); }
+  static bool would_block() { return ::WSAGetLastError() == WSAEWOULDBLOCK; }
+  static std::string last_error_text() { return "Winsock error " + std::to_string(::WSAGetLastError()); }
+#else
+  static Native open_socket() { return ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0); }
+  static void set_non_blocking(Native s) { ::fcntl(s, F_SETFL, ::fcntl(s, F_GETFL) | O_NONBLOCK); }
+  static int poll_native(pollfd* p, int ms) { return ::poll(p, 1, ms); }
+  static void close_native(Native s) { ::close(s); }
+  static bool would_block() { return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR; }
+  static std::string last_error_text() { return std::strerror(errno); }
+#endif
+
+  Native fd_ = kNone;
 };
 
 }  // namespace handretarget::test

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <csignal>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -140,6 +141,13 @@ double p99(const std::vector<double>& sorted) {
   return sorted.empty() ? 1e12 : sorted[std::min(sorted.size() - 1, sorted.size() * 99 / 100)];
 }
 
+// The server's descriptor count gets back to before + extra within timeout_s. Not checked where
+// the system does not tell (before < 0: Wine has no handle count of another process).
+void check_fd_count(const ServerProcess& s, int before, int extra, double timeout_s) {
+  if (before < 0) return;
+  CHECK(s.wait_fd_count(before + extra, timeout_s) == before + extra);
+}
+
 }  // namespace
 
 TEST_CASE("S1: a frame split 10 + 6 bytes gets one reply, only after byte 16", "[serve][server]") {
@@ -199,9 +207,7 @@ TEST_CASE("S4: a client that never reads is bounded and closed, others keep low 
   const auto deadline = after_s(3.0);
   // Write until the server stops reading (our sends stall for 200 ms), at most 64 MiB.
   while (sent < (64u << 20) && TestClock::now() < deadline) {
-    pollfd pf{hog.fd(), POLLOUT, 0};
-    if (::poll(&pf, 1, 200) <= 0) break;
-    const ssize_t k = ::send(hog.fd(), chunk.data(), chunk.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    const long k = hog.send_some(chunk.data(), chunk.size(), 0.2);
     if (k <= 0) break;
     sent += static_cast<std::size_t>(k);
   }
@@ -212,9 +218,17 @@ TEST_CASE("S4: a client that never reads is bounded and closed, others keep low 
   INFO("bystander p99 " << p99(rtt) << " us while the hog is stalled");
   CHECK(p99(rtt) < 100000.0);  // a stall gate for a loaded CI box (a blocked server takes >= 1 s); typically tens of us
   const long rss_after = s.rss_kib();
+  INFO("server RSS " << rss_before << " -> " << rss_after << " KiB");
+  CHECK((rss_before > 0 && rss_after > 0));
   CHECK(rss_after - rss_before < 16 * 1024);
-  // The send timeout (1 s) closes the hog; its descriptor goes away.
-  CHECK(s.wait_fd_count(fds_before, 4.0) == fds_before);
+  // The send timeout (1 s) closes the hog; its descriptor goes away. Reading from the hog before
+  // that would be send progress, so where there is no descriptor count to wait for, sleep past
+  // the timeout and its 0.25 s sweep instead.
+  if (fds_before >= 0) {
+    check_fd_count(s, fds_before, 0, 4.0);
+  } else {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  }
   CHECK(hog.closed_by_peer(2.0));
   CHECK(other.ok());
 }
@@ -227,7 +241,7 @@ TEST_CASE("S5/S6: resets mid-frame and while replies are queued are cleaned up",
     TestClient c(s.port());
     const auto b = encode_frames(random_frames(1, 5));
     REQUIRE(c.send_all(b.data(), 7));
-    CHECK(s.wait_fd_count(fds_before + 1, 2.0) == fds_before + 1);
+    check_fd_count(s, fds_before, 1, 2.0);
     c.reset();
   }
   SECTION("S6: reset with 2000 replies on the way (no SIGPIPE)") {
@@ -240,7 +254,7 @@ TEST_CASE("S5/S6: resets mid-frame and while replies are queued are cleaned up",
       c.reset();
     }
   }
-  CHECK(s.wait_fd_count(fds_before, 3.0) == fds_before);
+  check_fd_count(s, fds_before, 0, 3.0);
   CHECK(s.running());
   CHECK_FALSE(s.wait_exit(0.0).has_value());
   CHECK(other.ok());
@@ -279,16 +293,15 @@ TEST_CASE("S8: 1 MiB of random bytes: every 16 bytes give a finite reply", "[ser
   const auto deadline = after_s(10.0);
   // Write and read at once: 1 MiB of requests is 6.75 MiB of replies.
   while (got < replies.size() && TestClock::now() < deadline) {
-    pollfd pf{c.fd(), static_cast<short>(POLLIN | (sent < garbage.size() ? POLLOUT : 0)), 0};
-    if (::poll(&pf, 1, remaining_ms(deadline)) <= 0) break;
-    if ((pf.revents & POLLOUT) && sent < garbage.size()) {
-      const ssize_t k = ::send(c.fd(), garbage.data() + sent, std::min<std::size_t>(garbage.size() - sent, 8192),
-                               MSG_NOSIGNAL | MSG_DONTWAIT);
+    const TestClient::Ready ready = c.wait(true, sent < garbage.size(), remaining_ms(deadline));
+    if (!ready.readable && !ready.writable) break;
+    if (ready.writable && sent < garbage.size()) {
+      const long k = c.try_send(garbage.data() + sent, std::min<std::size_t>(garbage.size() - sent, 8192));
       if (k > 0) sent += static_cast<std::size_t>(k);
     }
-    if (pf.revents & POLLIN) {
-      const ssize_t k = ::recv(c.fd(), replies.data() + got, replies.size() - got, MSG_DONTWAIT);
-      if (k == 0) break;
+    if (ready.readable) {
+      const long k = c.try_recv(replies.data() + got, replies.size() - got);
+      if (k == -2) break;
       if (k > 0) got += static_cast<std::size_t>(k);
     }
   }
@@ -304,33 +317,45 @@ TEST_CASE("S10: 64 concurrent clients each get their own correct replies", "[ser
   constexpr int kClients = 64, kRequests = 40;
   std::atomic<int> good{0};
   std::vector<std::vector<double>> rtts(kClients);
+  std::vector<std::string> failures(kClients);
   std::vector<std::thread> threads;
   for (int t = 0; t < kClients; ++t) {
     threads.emplace_back([&, t] {
+      std::string& failure = failures[static_cast<std::size_t>(t)];
       try {
         TestClient c(s.port());
         Mirror m;  // each client's own stream: replies must not mix between connections
         const auto frames = random_frames(kRequests, 100 + static_cast<unsigned>(t));
-        bool ok = true;
-        for (int i = 0; i < kRequests && ok; ++i) {
+        for (int i = 0; i < kRequests && failure.empty(); ++i) {
           std::byte req[16];
           encode_request(frames[static_cast<std::size_t>(i)], req);
           std::byte rep[kReply];
           const auto t0 = TestClock::now();
-          ok = c.send_all(req, 16) && c.recv_exact(rep, kReply, 3.0);
+          if (!c.send_all(req, 16)) failure = "request " + std::to_string(i) + ": send failed";
+          if (failure.empty() && !c.recv_exact(rep, kReply, 3.0)) failure = "request " + std::to_string(i) + ": no reply within 3 s";
           rtts[static_cast<std::size_t>(t)].push_back(std::chrono::duration<double, std::micro>(TestClock::now() - t0).count());
-          if (!ok) break;
+          if (!failure.empty()) break;
           std::vector<float> v(kAngles);
           decode_reply(rep, v);
           const auto want = m.expect(frames[static_cast<std::size_t>(i)]);
-          for (int a = 0; a < kAngles; ++a) ok = ok && std::abs(v[static_cast<std::size_t>(a)] - want[static_cast<std::size_t>(a)]) < 1e-3f;
+          for (int a = 0; a < kAngles; ++a) {
+            if (!(std::abs(v[static_cast<std::size_t>(a)] - want[static_cast<std::size_t>(a)]) < 1e-3f)) {
+              failure = "request " + std::to_string(i) + ": wrong angle " + std::to_string(a);
+            }
+          }
         }
-        if (ok) ++good;
-      } catch (const std::exception&) {
+      } catch (const std::exception& e) {
+        failure = e.what();
       }
+      if (failure.empty()) ++good;
     });
   }
   for (auto& t : threads) t.join();
+  std::string failed;
+  for (int t = 0; t < kClients; ++t) {
+    if (!failures[static_cast<std::size_t>(t)].empty()) failed += "client " + std::to_string(t) + ": " + failures[static_cast<std::size_t>(t)] + "\n";
+  }
+  INFO(failed);
   CHECK(good.load() == kClients);
   std::vector<double> all;
   for (const auto& r : rtts) all.insert(all.end(), r.begin(), r.end());
@@ -338,8 +363,10 @@ TEST_CASE("S10: 64 concurrent clients each get their own correct replies", "[ser
   INFO("64-client loopback p99 " << p99(all) << " us");
   // A stall gate, not a latency figure (docs/prediction.md has those): 64 client threads share two
   // CI cores with the rest of ctest, which measured 85 ms p99 at load average 13. A server that
-  // blocked on one client would take seconds (the shared server's send timeout is 1 s).
-  CHECK(p99(all) < 250000.0);
+  // blocked on one client would take seconds (the shared server's send timeout is 1 s). Under
+  // Wine every socket wait of every process is a request to the one wineserver process: 0.74 to
+  // 1.1 s p99 measured there at load average 8, every reply correct (docs/windows.md).
+  CHECK(p99(all) < (running_under_wine() ? 2.5e6 : 250000.0));
   CHECK(other.ok());
 }
 
@@ -402,13 +429,13 @@ TEST_CASE("S11: a silent connection is closed after the idle timeout, an active 
   CHECK(waited < 2.5);
   CHECK(active.ok());
   active.client.reset();
-  CHECK(s.wait_fd_count(fds_before, 2.0) == fds_before);
+  check_fd_count(s, fds_before, 0, 2.0);
 }
 
-TEST_CASE("S13: SIGTERM or SIGHUP while serving answers the frames received, closes and exits 0", "[serve][server]") {
-  // SIGHUP (the terminal closed) used to kill the server with replies still queued.
-  const int sig = GENERATE(SIGTERM, SIGHUP);
-  INFO("signal " << sig);
+namespace {
+
+// S13: stop(s) while 100 frames are in flight: every reply arrives, whole, then the close and exit 0.
+void check_stop_drains(const std::function<void(ServerProcess&)>& stop) {
   ServerProcess s({"serve", "--model", model_file(), "--port", "0"});
   REQUIRE(s.wait_ready() > 0);
   TestClient c(s.port());
@@ -417,7 +444,7 @@ TEST_CASE("S13: SIGTERM or SIGHUP while serving answers the frames received, clo
   REQUIRE(c.send_all(b.data(), b.size()));
   std::vector<std::byte> replies(frames.size() * kReply);
   REQUIRE(c.recv_exact(replies.data(), kReply, 2.0));  // the server has read (some of) them
-  s.signal(sig);
+  stop(s);
   std::size_t got = kReply;
   std::size_t rest = 0;
   CHECK(c.closed_by_peer(3.0, &rest));
@@ -430,6 +457,24 @@ TEST_CASE("S13: SIGTERM or SIGHUP while serving answers the frames received, clo
   CHECK_THAT(s.stdout_text() + s.read_stderr(0.2), Catch::Contains("listening"));
 }
 
+}  // namespace
+
+TEST_CASE("S13: SIGTERM (Ctrl+C on Windows) while serving answers the frames received, closes and exits 0",
+          "[serve][server]") {
+  check_stop_drains([](ServerProcess& s) { s.stop(); });
+}
+
+TEST_CASE("S13: SIGHUP drains like SIGTERM", "[serve][server]") {
+#ifdef _WIN32
+  // Its Windows counterpart, closing the console (CTRL_CLOSE_EVENT), takes the same path in
+  // platform_windows.cpp, but no program can send it to another.
+  WARN("SKIPPED: SIGHUP is POSIX; a test cannot close another process's console on Windows");
+#else
+  // SIGHUP (the terminal closed) used to kill the server with replies still queued.
+  check_stop_drains([](ServerProcess& s) { s.signal(SIGHUP); });
+#endif
+}
+
 TEST_CASE("S13: a second signal forces exit while a stuck client blocks the drain", "[serve][server]") {
   ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--drain-timeout", "30", "--send-timeout", "30"});
   REQUIRE(s.wait_ready() > 0);
@@ -437,13 +482,11 @@ TEST_CASE("S13: a second signal forces exit while a stuck client blocks the drai
   const auto chunk = encode_frames(random_frames(256, 11));
   const auto deadline = after_s(3.0);
   while (TestClock::now() < deadline) {
-    pollfd pf{hog.fd(), POLLOUT, 0};
-    if (::poll(&pf, 1, 200) <= 0) break;
-    if (::send(hog.fd(), chunk.data(), chunk.size(), MSG_NOSIGNAL | MSG_DONTWAIT) <= 0) break;
+    if (hog.send_some(chunk.data(), chunk.size(), 0.2) <= 0) break;
   }
-  s.signal(SIGINT);
+  s.interrupt();
   CHECK_FALSE(s.wait_exit(0.3).has_value());  // still draining: the hog holds unsent replies
-  s.signal(SIGINT);
+  s.interrupt();
   const auto code = s.wait_exit(3.0);
   REQUIRE(code.has_value());
   CHECK(*code != 0);
@@ -463,8 +506,10 @@ TEST_CASE("S14: a second server on a used port fails clearly, a restart binds at
   REQUIRE(code.has_value());
   CHECK(*code != 0);
   const std::string err = second.read_stderr();
-  CHECK_THAT(err, Catch::Contains("in use") && Catch::Contains(std::to_string(port)));
-  first->signal(SIGTERM);
+  // Linux's words on Windows too (Winsock's own: "Only one usage of each socket address ...").
+  CHECK_THAT(err, Catch::Contains("error: cannot listen on 127.0.0.1:" + std::to_string(port) +
+                                  ": Address already in use (port in use: is another server running?"));
+  first->stop();
   REQUIRE(first->wait_exit(5.0) == std::optional<int>(0));
   first.reset();
   ServerProcess restarted({"serve", "--model", model_file(), "--port", std::to_string(port)});
@@ -506,24 +551,6 @@ TEST_CASE("serve refuses a non-loopback host without --allow-remote", "[serve][s
   CHECK_THAT(s.read_stderr(), Catch::Contains("--allow-remote"));
 }
 
-namespace {
-
-// User + system CPU seconds the process has used (/proc/PID/stat fields 14 and 15).
-double cpu_seconds(pid_t pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  std::istringstream rest(stat.substr(stat.rfind(')') + 2));  // after "pid (comm) "
-  std::string field;
-  unsigned long long utime = 0, stime = 0;
-  for (int i = 3; i <= 15 && rest >> field; ++i) {
-    if (i == 14) utime = std::stoull(field);
-    if (i == 15) stime = std::stoull(field);
-  }
-  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
-}
-
-}  // namespace
-
 TEST_CASE("S16: busy polling answers the same bytes as blocking and stops spinning when idle", "[serve][server]") {
   ServerProcess spin({"serve", "--model", model_file(), "--port", "0", "--busy-poll", "2000"});
   ServerProcess block({"serve", "--model", model_file(), "--port", "0", "--busy-poll", "0"});
@@ -543,16 +570,16 @@ TEST_CASE("S16: busy polling answers the same bytes as blocking and stops spinni
   // Idle with a connection open: after its 2 ms spin the server sleeps in epoll. Spinning on
   // would use ~1 s of CPU in this second; the sweep timer wakes it 4 times a second.
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  const double before = cpu_seconds(spin.pid());
+  const double before = spin.cpu_seconds();
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  const double used = cpu_seconds(spin.pid()) - before;
+  const double used = spin.cpu_seconds() - before;
   INFO("CPU used by an idle busy-polling server in 1 s: " << used << " s");
   CHECK(used < 0.2);
   // And it still answers after sleeping.
   std::vector<std::byte> one(kReply);
   REQUIRE(a.send_all(req.data(), 16));
   CHECK(a.recv_exact(one.data(), kReply, 2.0));
-  spin.signal(SIGTERM);
+  spin.stop();
   const auto code = spin.wait_exit(5.0);
   REQUIRE(code.has_value());
   CHECK(*code == 0);
@@ -674,7 +701,7 @@ TEST_CASE("S17: a frame begun and not finished within --frame-timeout is closed 
   Mirror m;
   check_replies(reply, frames, m);
   CHECK(slow.ok());
-  s.signal(SIGTERM);
+  s.stop();
   REQUIRE(s.wait_exit(5.0) == std::optional<int>(0));
   CHECK_THAT(s.read_stdout(), Catch::Contains(" 1 stalled mid-frame"));
 }
@@ -695,7 +722,7 @@ TEST_CASE("S10: with every slot taken, the connection longest without a request 
   CHECK(extra.closed_by_peer(1.0));
   CHECK(active.ok());
   CHECK(round_trip_ok(newcomer, m, 32));
-  s.signal(SIGTERM);
+  s.stop();
   REQUIRE(s.wait_exit(5.0) == std::optional<int>(0));
   const std::string out = s.read_stdout();
   CHECK_THAT(out, Catch::Contains("(1 refused over max-clients, 1 replaced by a newcomer,"));
@@ -717,8 +744,7 @@ TEST_CASE("S18: while slow-loris connections hold every slot, a new client is se
     const char byte = 0x3f;
     while (!stop && TestClock::now() < end) {
       for (auto& c : conns) {
-        pollfd pf{c->fd(), POLLIN, 0};  // an attacker never gets a reply: readable means closed
-        if (::poll(&pf, 1, 0) > 0) {
+        if (c->readable(0)) {  // an attacker never gets a reply: readable means closed
           try {
             c = std::make_unique<TestClient>(port);
             ++reconnects;
@@ -761,6 +787,10 @@ TEST_CASE("S18: while slow-loris connections hold every slot, a new client is se
 
 TEST_CASE("S19: at the descriptor limit extra clients are closed at once, and one is served again after a leave",
           "[serve][server]") {
+#ifdef _WIN32
+  WARN("SKIPPED: RLIMIT_NOFILE is POSIX; Windows has no per-process limit on sockets (platform.h)");
+  return;
+#endif
   // RLIMIT_NOFILE 24: about 10 descriptors for the server itself, so at most ~14 clients fit.
   // Before the spare-descriptor fix the extra clients were connected (in the listen queue) and
   // never answered or closed.
@@ -801,7 +831,7 @@ TEST_CASE("S19: at the descriptor limit extra clients are closed at once, and on
     if (!reused) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   CHECK(reused);
-  s.signal(SIGTERM);
+  s.stop();
   REQUIRE(s.wait_exit(5.0) == std::optional<int>(0));
   CHECK_THAT(s.read_stderr(), Catch::Contains("open-file limit is 24 descriptors"));
   CHECK_THAT(s.read_stdout(), Catch::Matches("(.|\n)* [1-9][0-9]* refused out of descriptors(.|\n)*"));
@@ -809,40 +839,53 @@ TEST_CASE("S19: at the descriptor limit extra clients are closed at once, and on
 
 #ifdef HANDRETARGET_LOADGEN_BIN
 namespace {
-// Runs a shell command; its wait status and everything it printed (stdout and what it redirects).
-std::pair<int, std::string> run_command(const std::string& cmd) {
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) throw std::runtime_error("popen failed: " + cmd);
-  std::string out;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p)) out += buf;
-  return {::pclose(p), out};
+// Runs the program to its end (60 s at most); its exit status and everything it printed,
+// stdout then stderr.
+std::pair<int, std::string> run_program(const std::string& bin, const std::vector<std::string>& args) {
+  ChildProcess p(bin, args);
+  const auto deadline = after_s(60.0);
+  std::string out, err;
+  while (p.read_some(ChildProcess::Stream::kStdout, out, deadline) && TestClock::now() < deadline) {
+  }
+  while (p.read_some(ChildProcess::Stream::kStderr, err, deadline) && TestClock::now() < deadline) {
+  }
+  const auto code = p.wait_exit(std::max(0.0, std::chrono::duration<double>(deadline - TestClock::now()).count()));
+  std::string text = out + err;
+  std::erase(text, '\r');  // a Windows console program's text output ends lines with CRLF
+  return {code.value_or(-1), text};
+}
+
+std::vector<std::string> words(const std::string& s) {
+  std::istringstream in(s);
+  std::vector<std::string> w;
+  for (std::string x; in >> x;) w.push_back(x);
+  return w;
 }
 }  // namespace
 
 TEST_CASE("loadgen: blocking and event-loop clients report every request and no bad value", "[serve][server]") {
   ServerProcess& s = shared_server();
   const std::string bin = HANDRETARGET_LOADGEN_BIN;
-  for (const std::string mode : {"", "--threads 1", "--threads 2 --spin"}) {
-    const std::string cmd = bin + " --port " + std::to_string(s.port()) + " --clients 4 --requests 300 --warmup 20 " +
-                            mode + " --timeout 30 2>&1";
-    const auto [status, out] = run_command(cmd);
-    INFO(cmd << "\n" << out);
-    CHECK(WIFEXITED(status));
-    CHECK(WEXITSTATUS(status) == 0);
+  const std::string port = "--port " + std::to_string(s.port());
+  // Under Wine two spinning event-loop threads starve the wineserver that every one of their
+  // polls goes through (2 of 4 clients done in 30 s, measured): without --spin there.
+  for (const std::string mode : {"", "--threads 1", running_under_wine() ? "--threads 2" : "--threads 2 --spin"}) {
+    const std::string args = port + " --clients 4 --requests 300 --warmup 20 " + mode + " --timeout 30";
+    const auto [status, out] = run_program(bin, words(args));
+    INFO(args << "\n" << out);
+    CHECK(status == 0);
     CHECK_THAT(out, Catch::Contains("clients 4 on"));
     CHECK_THAT(out, Catch::Contains("non-finite values 0"));
     CHECK_THAT(out, Catch::Matches("(.|\n)*rtt_us p50 [0-9.]+ p90 [0-9.]+ p99 [0-9.]+ max [0-9.]+; [0-9]+ requests/s(.|\n)*"));
   }
-  const std::string bad = bin + " --port " + std::to_string(s.port()) + " --clients 2 --spin 2>&1";
-  const auto [status, out] = run_command(bad);
-  CHECK(WEXITSTATUS(status) == 2);
+  const auto [status, out] = run_program(bin, words(port + " --clients 2 --spin"));
+  CHECK(status == 2);
   CHECK_THAT(out, Catch::Contains("--spin needs --threads"));
   // inf used to overflow the deadline and end the run at once as "timed out" (status 3).
   for (const char* t : {"inf", "nan", "0", "1e12"}) {
-    const auto [st, o] = run_command(bin + " --port " + std::to_string(s.port()) + " --timeout " + t + " 2>&1");
+    const auto [st, o] = run_program(bin, words(port + " --timeout " + t));
     INFO("--timeout " << t << ": " << o);
-    CHECK(WEXITSTATUS(st) == 2);
+    CHECK(st == 2);
     CHECK_THAT(o, Catch::Contains("--timeout") && Catch::Contains("86400"));
   }
 }

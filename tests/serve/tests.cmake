@@ -5,8 +5,8 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/alloc_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/glove_inputs_test.cpp
 )
-# The server tests run the real binary (POSIX: fork/exec, /proc); they need the apps.
-if(TARGET handretarget-predict AND UNIX)
+# The server tests run the real binary (support/child_process.h); they need the apps.
+if(TARGET handretarget-predict)
   target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/server_test.cpp)
   target_compile_definitions(handretarget_tests PRIVATE
     HANDRETARGET_PREDICT_BIN="$<TARGET_FILE:handretarget-predict>"

@@ -7,3 +7,9 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/suite_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rotation_e2e_test.cpp
 )
+# The apps as processes (support/child_process.h): interrupted training, file names, CRLF.
+if(TARGET handretarget-train AND TARGET handretarget-predict)
+  target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/app_process_test.cpp)
+  target_compile_definitions(handretarget_tests PRIVATE HANDRETARGET_TRAIN_BIN="$<TARGET_FILE:handretarget-train>")
+  add_dependencies(handretarget_tests handretarget-train)
+endif()
