@@ -10,6 +10,12 @@ set(CMAKE_SYSTEM_PROCESSOR x86_64)
 set(CMAKE_C_COMPILER x86_64-w64-mingw32-gcc-posix)
 set(CMAKE_CXX_COMPILER x86_64-w64-mingw32-g++-posix)
 set(CMAKE_RC_COMPILER x86_64-w64-mingw32-windres)
+# The runtime (libstdc++, libgcc, winpthread) linked in: the .exe files run without any DLL
+# beside them (only Windows' own: kernel32, msvcrt, ws2_32, ...).
+set(CMAKE_EXE_LINKER_FLAGS_INIT "-static")
+# GCC 12's -Wrestrict false positive inside libstdc++'s std::string operator+ (GCC bug 105329,
+# fixed in GCC 13): the Linux build shows it in train/suite.cpp, MinGW's in more files.
+set(CMAKE_CXX_FLAGS_INIT "-Wno-restrict")
 set(CMAKE_FIND_ROOT_PATH /usr/x86_64-w64-mingw32)
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
