@@ -9,12 +9,14 @@
 #include <vector>
 
 #include "common/cli.h"
+#include "common/utf8_args.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/output_paths.h"
+#include "handretarget/core/paths.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/suite.h"
 #include "handretarget/train/svg_plot.h"
@@ -119,7 +121,7 @@ constexpr const char* kGeodesicPerJointSvg = "geodesic_per_joint.svg";
 void add_plot_outputs(const std::string& plots, std::vector<hr::PathArg>& outputs) {
   if (plots.empty()) return;
   for (const char* f : {kLossCurveSvg, kMaePerJointSvg, kGeodesicPerJointSvg}) {
-    outputs.push_back({"--plots", (fs::path(plots) / f).string()});
+    outputs.push_back({"--plots", hr::utf8_name(hr::utf8_path(plots) / f)});
   }
 }
 
@@ -140,7 +142,7 @@ void check_paths(const std::vector<hr::PathArg>& inputs, std::vector<hr::PathArg
 }
 
 void write_plots(const std::string& dir, const nlohmann::json& m) {
-  fs::create_directories(dir);
+  fs::create_directories(hr::utf8_path(dir));
   if (m.contains("history")) {
     hr::Series tr{"train loss", {}, {}}, va{m.value("selection", "validation") + " loss", {}, {}};
     for (const auto& h : m["history"]) {
@@ -149,7 +151,7 @@ void write_plots(const std::string& dir, const nlohmann::json& m) {
       va.x.push_back(h["epoch"]);
       va.y.push_back(h["val_loss"]);
     }
-    hr::write_file_atomically((fs::path(dir) / kLossCurveSvg).string(),
+    hr::write_file_atomically(hr::utf8_name(hr::utf8_path(dir) / kLossCurveSvg),
                               hr::line_chart_svg({tr, va}, {"Loss per epoch", "epoch", "loss (scaled space)", true}));
   }
   std::vector<std::string> names;
@@ -165,7 +167,7 @@ void write_plots(const std::string& dir, const nlohmann::json& m) {
     values.push_back(base);
     series.push_back("Weart SDK blend");
   }
-  hr::write_file_atomically((fs::path(dir) / kMaePerJointSvg).string(),
+  hr::write_file_atomically(hr::utf8_name(hr::utf8_path(dir) / kMaePerJointSvg),
                             hr::bar_chart_svg(names, series, values, {"Per-angle MAE on the test rows", "MAE (deg)"}));
   if (m.contains("geod_deg_per_joint")) {
     std::vector<std::string> joints;
@@ -177,7 +179,7 @@ void write_plots(const std::string& dir, const nlohmann::json& m) {
     if (series.size() > 1) {
       for (const auto& e : m["baseline"]["geod_deg_per_joint"]) geod[1].push_back(e["geod_deg"]);
     }
-    hr::write_file_atomically((fs::path(dir) / kGeodesicPerJointSvg).string(),
+    hr::write_file_atomically(hr::utf8_name(hr::utf8_path(dir) / kGeodesicPerJointSvg),
                               hr::bar_chart_svg(joints, series, geod,
                                                 {"Per-joint geodesic error on the test rows", "geodesic error (deg)"}));
   }
@@ -393,6 +395,8 @@ void define_suite(CLI::App& cmd, SuiteArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  hr::app::Utf8Args utf8(argc, argv);
+  argv = utf8.argv();
   CLI::App app("handretarget-train: learn glove inputs -> hand joint angles", "handretarget-train");
   app.require_subcommand(1);
   TrainArgs train_args;

@@ -15,6 +15,8 @@ target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/quote_test.c
 # (skipped otherwise; it is not needed to build the project), and run under Wine with
 # -DHANDRETARGET_WINE_TESTS=ON (off by default: a first Wine start writes ~700 MB of prefix,
 # kept under the build directory, and takes half a minute).
+# A cross build for Windows runs the whole suite, file_io_test.cpp included, under Wine instead.
+if(NOT CMAKE_CROSSCOMPILING)
 option(HANDRETARGET_WINE_TESTS "Run the Windows file_io test under Wine (needs MinGW-w64 and wine)" OFF)
 find_program(HANDRETARGET_MINGW_CXX x86_64-w64-mingw32-g++)
 set(wine_arg "")
@@ -26,4 +28,7 @@ add_test(NAME core.file_io_windows
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/windows-file-io
           -DMINGW=${HANDRETARGET_MINGW_CXX} ${wine_arg} -P ${CMAKE_CURRENT_LIST_DIR}/windows/run.cmake)
 set_tests_properties(core.file_io_windows PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/onnx_graph_test.cpp)
+# utf8_path, open_file (core/paths.h): non-ASCII, backslashes, drive letters
+target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/paths_test.cpp)
