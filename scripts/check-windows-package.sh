@@ -15,7 +15,7 @@ unzip -q "$zip" -d "$work"
 dir="$work/$name"
 for f in handretarget-train.exe handretarget-predict.exe README.txt configs/fcnn.json unity/README.md \
          unity/Runtime/HandRetargetClient.cs LICENSES/README.txt LICENSES/eigen3.txt LICENSES/nlohmann-json.txt \
-         LICENSES/fast-cpp-csv-parser.txt LICENSES/asio.txt LICENSES/gcc-runtime-libstdc++-libgcc.txt \
+         LICENSES/fast-cpp-csv-parser.txt LICENSES/asio.txt LICENSES/cli11.txt LICENSES/gcc-runtime-libstdc++-libgcc.txt \
          LICENSES/mingw-w64-runtime-winpthreads.txt LICENSES/MPL-2.0.txt LICENSES/GPL-3.txt; do
   [ -s "$dir/$f" ] || { echo "check-windows-package: $f is missing from the zip"; exit 1; }
 done

@@ -33,6 +33,7 @@ notice eigen3.txt libeigen3-dev                       # MPL-2.0; per-file notice
 notice nlohmann-json.txt nlohmann-json3-dev           # MIT
 notice fast-cpp-csv-parser.txt libfccp-dev            # BSD-3-Clause
 notice asio.txt libasio-dev                           # Boost Software License 1.0
+notice cli11.txt libcli11-dev                          # BSD-3-Clause
 notice gcc-runtime-libstdc++-libgcc.txt gcc-mingw-w64-base   # GPL-3 with the GCC Runtime Library Exception
 notice mingw-w64-runtime-winpthreads.txt mingw-w64-x86-64-dev  # permissive, per file (winpthreads: MIT-style)
 cp /usr/share/common-licenses/MPL-2.0 "$stage/LICENSES/MPL-2.0.txt"
@@ -43,6 +44,7 @@ handretarget-train.exe and handretarget-predict.exe contain code from:
   nlohmann/json (MIT)                    nlohmann-json.txt
   fast-cpp-csv-parser (BSD-3-Clause)     fast-cpp-csv-parser.txt
   Asio (Boost Software License 1.0)      asio.txt
+  CLI11 (BSD-3-Clause)                   cli11.txt
   GCC's libstdc++ and libgcc (GPL-3 with the GCC Runtime Library Exception, which allows
     distributing programs compiled with them under any terms)  gcc-runtime-libstdc++-libgcc.txt, GPL-3.txt
   mingw-w64 runtime and winpthreads (permissive licences, listed per file; winpthreads MIT-style)

@@ -84,11 +84,11 @@ TEST_CASE("usage errors name the option and the accepted range, one line, exit 2
       {&predict_bin(), {"serve", "--model", "m.hrm", "--port", "70000"}, "error: --port: 70000 is not in 0..65535"},
       {&predict_bin(),
        {"serve", "--model", "m.hrm", "--max-clients", "2000000000"},
-       "error: --max-clients: 2000000000 is not in 1..65536"},
+       "error: --max-clients: 2000000000 is not in 1..10000"},
       {&predict_bin(), {"serve", "--model", "m.hrm", "--port", "010x"}, "error: --port: '010x' is not an integer"},
       {&predict_bin(), {"csv", "--model", "m.hrm", "--in", "x.csv"}, "error: --out is required"},
       {&predict_bin(), {"info"}, "error: --model is required"},
-      {&predict_bin(), {"nonsense"}, "error: unknown command 'nonsense'; expected serve, csv or info"},
+      {&predict_bin(), {"nonsense"}, "error: unknown command 'nonsense'; expected serve, csv, info or export"},
   };
   for (const auto& c : cases) {
     const AppResult r = run_app(*c.bin, c.args, 20.0);

@@ -1,11 +1,13 @@
 // Atomic writes with a unique temporary per writer, and whole-file reads that say what is wrong.
 #include <catch2/catch.hpp>
 
+#ifndef _WIN32
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#endif
 
 #include <filesystem>
 #include <fstream>
@@ -79,14 +81,18 @@ TEST_CASE("file io: two concurrent writers to one target both succeed, the resul
 TEST_CASE("file io: the written file has the usual permissions and replaces the old one", "[core][file_io]") {
   TempDir d("perm");
   const fs::path target = d.dir / "m.json";
+#ifndef _WIN32
   const mode_t old_mask = ::umask(022);
+#endif
   write_file_atomically(target.string(), "one");
   write_file_atomically(target.string(), "two");
-  ::umask(old_mask);
   CHECK(bytes_of(target) == "two");
+#ifndef _WIN32  // POSIX modes; Windows files inherit their directory's ACL
+  ::umask(old_mask);
   struct stat st {};
   REQUIRE(::stat(target.c_str(), &st) == 0);
   CHECK((st.st_mode & 0777) == 0644);  // as fopen would give under umask 022, not a mkstemp 0600
+#endif
   CHECK(temporary_prefix("dir/m.json") == ".m.json.tmp-");
   CHECK(others(d.dir, {"m.json"}).empty());
 }
@@ -103,6 +109,7 @@ TEST_CASE("file io: a failed write leaves no temporary and the old file intact",
                     Catch::StartsWith((d.dir / "missing" / "m.json").string() + ": cannot create a temporary file") &&
                         Catch::Contains("No such file or directory"));
 
+#ifndef _WIN32  // RLIMIT_FSIZE and fork are POSIX
   // A write that fails half-way (the file size limit, EFBIG), in a child so that the limit
   // does not outlive the test.
   const fs::path target = d.dir / "big.bin";
@@ -128,6 +135,7 @@ TEST_CASE("file io: a failed write leaves no temporary and the old file intact",
   CHECK(WEXITSTATUS(status) == 0);
   CHECK(bytes_of(target) == "old contents");
   CHECK(others(d.dir, {"out", "big.bin"}).empty());
+#endif
 }
 
 TEST_CASE("file io: reading a directory or a missing file names the path and the problem", "[core][file_io]") {

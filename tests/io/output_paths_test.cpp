@@ -2,9 +2,12 @@
 // spelling (./x, dir/../x, a symlink, a hard link, a symlinked directory).
 #include <catch2/catch.hpp>
 
+#ifndef _WIN32
 #include <unistd.h>
+#endif
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -47,6 +50,12 @@ TEST_CASE("output paths: an output spelled like an input, or as ./ or dir/.., is
 TEST_CASE("output paths: a symlink or hard link to an input is refused", "[io][paths]") {
   ScratchDir d("links");
   touch("x.csv");
+#ifdef _WIN32
+  // Creating symbolic links needs a privilege (or developer mode) on Windows; the hard link and
+  // the spellings are checked in the other cases.
+  std::puts("SKIPPED: symbolic links need SeCreateSymbolicLinkPrivilege on Windows");
+  return;
+#endif
   fs::create_symlink("x.csv", "soft.csv");
   fs::create_hard_link("x.csv", "hard.csv");
   fs::create_directories("real");
@@ -97,6 +106,11 @@ namespace {
 // write anywhere permissions allow) /sys, which refuses new files even for root. Empty if
 // neither works here.
 std::string unwritable_dir(const fs::path& scratch) {
+#ifdef _WIN32
+  // Read-only attributes do not stop file creation in a Windows directory (ACLs would).
+  (void)scratch;
+  return "";
+#else
   if (::geteuid() != 0) {
     const fs::path ro = scratch / "read-only";
     fs::create_directories(ro);
@@ -109,6 +123,7 @@ std::string unwritable_dir(const fs::path& scratch) {
     if (!probe) return "/sys";
   }
   return "";
+#endif
 }
 }  // namespace
 
@@ -149,5 +164,7 @@ TEST_CASE("output locations: a missing, non-directory or unwritable place is ref
                     Catch::StartsWith("--metrics " + ro + "/m.json: cannot create files in directory " + ro + " ("));
   CHECK_THROWS_WITH(check_output_directory({"--plots", ro + "/p/q"}),
                     Catch::StartsWith("--plots " + ro + "/p/q: cannot create files in directory " + ro + " ("));
+#ifndef _WIN32
   if (::geteuid() != 0) fs::permissions(ro, fs::perms::owner_all);
+#endif
 }

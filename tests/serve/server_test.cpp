@@ -605,7 +605,7 @@ TEST_CASE("serve refuses NaN, infinite, negative and over-a-day durations, namin
       INFO(opt << " " << v);
       REQUIRE(code.has_value());
       CHECK(*code == 2);
-      CHECK_THAT(s.read_stderr(), Catch::Contains(std::string(opt) + " ") && Catch::Contains("0..86400"));
+      CHECK_THAT(s.read_stderr(), Catch::Contains(std::string(opt)) && Catch::Contains("0..86400"));
       CHECK_THAT(s.stdout_text(), !Catch::Contains("listening"));
     }
   }

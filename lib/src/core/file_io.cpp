@@ -180,8 +180,12 @@ void write_file_atomically(const std::string& path, std::string_view bytes) {
   for (int attempt = 0;; ++attempt) {
     if (MoveFileExW(tmp.path.c_str(), wpath.c_str(), MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH)) break;
     const DWORD err = GetLastError();
+    const DWORD attributes = GetFileAttributesW(wpath.c_str());
+    if (attributes != INVALID_FILE_ATTRIBUTES && (attributes & FILE_ATTRIBUTE_DIRECTORY)) {
+      throw IoError(path + ": is a directory; cannot replace it with a file");  // Linux's EISDIR message
+    }
     if ((err != ERROR_ACCESS_DENIED && err != ERROR_SHARING_VIOLATION) || attempt >= 100) {
-      throw IoError(path + ": cannot replace it with " + tmp_name + " (" + os_error(err) + ")");
+      throw IoError(path + ": cannot rename " + tmp_name + " over it (" + os_error(err) + ")");
     }
     Sleep(10);
   }
