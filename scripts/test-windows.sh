@@ -37,6 +37,11 @@ fi
 # A persistent wineserver: each of the few hundred test processes then starts in ~0.3 s, not ~5 s.
 wineserver -p
 trap 'wineserver -k >/dev/null 2>&1 || true' EXIT
+# Wine's own services (services.exe, winedevice.exe, rpcss.exe, ...) start with the first Wine
+# process and then live as long as the persistent wineserver. Started by the build's test
+# discovery or by a test, they would inherit that step's output pipe and keep it waiting for
+# end-of-file for ever (seen here: the build hung 8 minutes). Start them now, on /dev/null.
+wine cmd /c exit </dev/null >/dev/null 2>&1
 
 launcher=()
 if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi

@@ -16,7 +16,8 @@
 
 namespace handretarget::testing {
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || !defined(__linux__)
+// (Not Linux first: headers may define a __has_feature fallback that says 0 for everything.)
 inline constexpr bool kCanLimitMemory = false;
 #elif defined(__has_feature)
 #if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer)
@@ -24,10 +25,8 @@ inline constexpr bool kCanLimitMemory = false;
 #else
 inline constexpr bool kCanLimitMemory = true;
 #endif
-#elif defined(__linux__)
-inline constexpr bool kCanLimitMemory = true;
 #else
-inline constexpr bool kCanLimitMemory = false;
+inline constexpr bool kCanLimitMemory = true;
 #endif
 
 // What f threw in the child: the exception's what(), "std::bad_alloc" for a bare bad_alloc, or
