@@ -54,5 +54,10 @@ if [ ! -x build/apps/train/handretarget-train ] || [ ! -x build/apps/predict/han
 fi
 cmake --build build -j"$(nproc)" --target handretarget-train handretarget-predict
 echo "test-windows: built in $(( $(date +%s) - start )) s"
-ctest --test-dir build-windows --output-on-failure -j"$(nproc)" "$@"
+# S10's 64 concurrent clients alone: beside another test at load average ~10, 5 to 20 of them
+# waited over 3 s for a first reply under Wine (every socket wait is a request to the one
+# wineserver); alone it passed every time (docs/windows.md).
+s10='S10: 64 concurrent clients'
+ctest --test-dir build-windows --output-on-failure -j"$(nproc)" -E "$s10" "$@"
+ctest --test-dir build-windows --output-on-failure -R "$s10" "$@"
 echo "test-windows: passed in $(( $(date +%s) - start )) s"
