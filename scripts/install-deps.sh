@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages handretarget builds and tests with, and the npm packages of
+# Installs the Debian 12 packages handretarget builds and tests with (with the MinGW-w64 cross
+# compiler, Wine and zip for the Windows build, scripts/test-windows.sh), and the npm packages of
 # tests/onnx and of the viewer page (apps/predict/viewer: bundled at build time, tested in chromium).
 set -euo pipefail
 SUDO=""
@@ -10,7 +11,8 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build clang libclang-rt-14-dev \
   libeigen3-dev nlohmann-json3-dev libfccp-dev catch2 libbenchmark-dev libasio-dev libcli11-dev \
   mono-mcs mono-runtime libmono-system-numerics-vectors4.0-cil \
-  python3-onnx libcpp-httplib-dev chromium >/dev/null
+  python3-onnx libcpp-httplib-dev chromium \
+  g++-mingw-w64-x86-64-posix mingw-w64-tools wine wine64 zip unzip >/dev/null
 # tests/onnx: ONNX Runtime from npm, pinned by tests/onnx/package-lock.json. Its CPU binaries ship
 # inside the package; ONNXRUNTIME_NODE_INSTALL=skip stops its post-install step from fetching
 # anything else. Node from Debian only when the machine has none.

@@ -7,6 +7,7 @@
 
 #include "common/cli.h"
 #include "handretarget/core/cpu.h"
+#include "common/utf8_args.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/io/model_checkpoint.h"
@@ -276,6 +277,8 @@ void define_export(CLI::App& cmd, ExportArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  hr::app::Utf8Args utf8(argc, argv);
+  argv = utf8.argv();
   CLI::App app("handretarget-predict: glove inputs -> hand joint angles with a trained model", "handretarget-predict");
   app.require_subcommand(1);
   ServeArgs serve_args;

@@ -4,6 +4,15 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
+#ifdef _WIN32
+#include <malloc.h>
+#endif
+
+// MinGW's GCC inlines these operator deletes into library code whose operator new it cannot see
+// and calls the pair mismatched; it is matched by construction (malloc/free, _aligned_*).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -34,6 +43,15 @@ class AllocationCounter {
   long count() const { return t_allocations; }
 };
 
+#ifdef _WIN32
+// The Microsoft C runtime has no aligned_alloc; its aligned blocks need their own free.
+void* aligned_block(std::size_t al, std::size_t n) { return _aligned_malloc(n, al); }
+void free_aligned(void* p) { _aligned_free(p); }
+#else
+void* aligned_block(std::size_t al, std::size_t n) { return std::aligned_alloc(al, (n + al - 1) / al * al); }
+void free_aligned(void* p) { std::free(p); }
+#endif
+
 }  // namespace
 
 void* operator new(std::size_t n) {
@@ -50,24 +68,25 @@ void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return :
 void* operator new(std::size_t n, std::align_val_t a) {
   note_allocation();
   const std::size_t al = static_cast<std::size_t>(a);
-  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
+  if (void* p = aligned_block(al, n)) return p;
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n, std::align_val_t a) { return ::operator new(n, a); }
 namespace {
-// Every replacement delete frees through one function that is never inlined: inlined, GCC 12
-// sees free() applied to what a (replaced) operator new returned and warns
-// -Wmismatched-new-delete, although both sides of the pair are ours and use malloc/free.
+// Every replacement delete frees through these, never inlined: inlined, GCC 12 sees free()
+// applied to what a (replaced) operator new returned and warns -Wmismatched-new-delete,
+// although both sides of the pair are ours.
 [[gnu::noinline]] void release(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void release_aligned(void* p) noexcept { free_aligned(p); }
 }  // namespace
 void operator delete(void* p) noexcept { release(p); }
 void operator delete[](void* p) noexcept { release(p); }
 void operator delete(void* p, std::size_t) noexcept { release(p); }
 void operator delete[](void* p, std::size_t) noexcept { release(p); }
-void operator delete(void* p, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { release(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release(p); }
+void operator delete(void* p, std::align_val_t) noexcept { release_aligned(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { release_aligned(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release_aligned(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release_aligned(p); }
 
 #if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
 // Eigen's dynamic matrices call malloc directly. glibc lets a program interpose malloc; these

@@ -1,8 +1,10 @@
 #include "handretarget/io/model_checkpoint.h"
 
-#include <cstdio>
+#include <filesystem>
+#include <system_error>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/paths.h"
 
 namespace handretarget {
 
@@ -14,7 +16,8 @@ void save_partial_model(const std::string& out, const TrainedModel& m) {
 
 void save_finished_model(const std::string& out, const TrainedModel& m) {
   save_trained_model(out, m);
-  std::remove(partial_model_path(out).c_str());
+  std::error_code ignored;  // documented: a stale checkpoint may stay
+  std::filesystem::remove(utf8_path(partial_model_path(out)), ignored);
 }
 
 bool is_complete_model(const TrainedModel& m) {

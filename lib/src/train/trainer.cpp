@@ -23,11 +23,13 @@ namespace handretarget {
 
 namespace {
 
-using Indices = std::vector<Index>;
+// The data layer's row-index type (dataset.h, split.h); not Eigen::Index, which is long long on
+// Windows (LLP64) where long is 32 bits.
+using Indices = std::vector<long>;
 
 Indices all_rows(const Dataset& d) {
   Indices rows(static_cast<std::size_t>(d.size()));
-  std::iota(rows.begin(), rows.end(), Index{0});
+  std::iota(rows.begin(), rows.end(), 0L);
   return rows;
 }
 
