@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "support/child_process.h"
+#include "support/sanitizer.h"
 
 namespace handretarget::test {
 
@@ -51,6 +52,8 @@ class ServerProcess {
     return 0;
   }
 
+  static constexpr bool kSanitizerBuild = handretarget::testing::kSanitizerBuild;
+
   // Exit status, 128 + signal if killed by one, or nullopt if still running at the deadline.
   // Sanitizer builds get kExitAllowanceS more: their exit alone (LeakSanitizer's scan) takes
   // 1-4 s on a loaded 2-core machine, which says nothing about how fast the server drains.
@@ -59,17 +62,7 @@ class ServerProcess {
   bool running_after(double timeout_s) { return !child_.wait_exit(timeout_s).has_value(); }
 
  private:
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  static constexpr double kExitAllowanceS = 30.0;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-  static constexpr double kExitAllowanceS = 30.0;
-#else
-  static constexpr double kExitAllowanceS = 0.0;
-#endif
-#else
-  static constexpr double kExitAllowanceS = 0.0;
-#endif
+  static constexpr double kExitAllowanceS = kSanitizerBuild ? 30.0 : 0.0;
 
  public:
   std::string read_stderr(double timeout_s = 1.0) {

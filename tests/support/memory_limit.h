@@ -8,6 +8,8 @@
 #include <functional>
 #include <string>
 
+#include "support/sanitizer.h"
+
 #if defined(__linux__)
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -16,17 +18,10 @@
 
 namespace handretarget::testing {
 
-#if defined(__SANITIZE_ADDRESS__) || !defined(__linux__)
-// (Not Linux first: headers may define a __has_feature fallback that says 0 for everything.)
-inline constexpr bool kCanLimitMemory = false;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer)
-inline constexpr bool kCanLimitMemory = false;
+#if defined(__linux__)
+inline constexpr bool kCanLimitMemory = !kSanitizerBuild;
 #else
-inline constexpr bool kCanLimitMemory = true;
-#endif
-#else
-inline constexpr bool kCanLimitMemory = true;
+inline constexpr bool kCanLimitMemory = false;
 #endif
 
 // What f threw in the child: the exception's what(), "std::bad_alloc" for a bare bad_alloc, or
