@@ -35,6 +35,8 @@ if [ ! -f "$WINEPREFIX/.handretarget-ready" ]; then
   touch "$WINEPREFIX/.handretarget-ready"
 fi
 # A persistent wineserver: each of the few hundred test processes then starts in ~0.3 s, not ~5 s.
+# One left running for this prefix by an earlier run (or a build) would make `-p` fail: end it.
+wineserver -k >/dev/null 2>&1 || true
 wineserver -p
 trap 'wineserver -k >/dev/null 2>&1 || true' EXIT
 # Wine's own services (services.exe, winedevice.exe, rpcss.exe, ...) start with the first Wine
