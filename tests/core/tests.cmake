@@ -19,6 +19,8 @@ target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/quote_test.c
 # (skipped otherwise; it is not needed to build the project), and run under Wine with
 # -DHANDRETARGET_WINE_TESTS=ON (off by default: a first Wine start writes ~700 MB of prefix,
 # kept under the build directory, and takes half a minute).
+# A cross build for Windows runs the whole suite, file_io_test.cpp included, under Wine instead.
+if(NOT CMAKE_CROSSCOMPILING)
 option(HANDRETARGET_WINE_TESTS "Run the Windows file_io and CPU dispatch tests under Wine (needs MinGW-w64 and wine)" OFF)
 find_program(HANDRETARGET_MINGW_CXX x86_64-w64-mingw32-g++)
 set(wine_arg "")
@@ -30,6 +32,7 @@ add_test(NAME core.file_io_windows
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/windows-file-io
           -DMINGW=${HANDRETARGET_MINGW_CXX} ${wine_arg} -P ${CMAKE_CURRENT_LIST_DIR}/windows/run.cmake)
 set_tests_properties(core.file_io_windows PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/onnx_graph_test.cpp)
 # Each CPU-variant object exports exactly its entry function (tests/core/cpu/check_symbols.cmake).
 get_property(_hr_variants GLOBAL PROPERTY HANDRETARGET_KERNEL_VARIANTS)
@@ -38,6 +41,7 @@ foreach(variant ${_hr_variants})
     COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DOBJECT=$<TARGET_OBJECTS:handretarget_kernels_${variant}>
             -DVARIANT=${variant} -P ${CMAKE_CURRENT_LIST_DIR}/cpu/check_symbols.cmake)
 endforeach()
+if(NOT CMAKE_CROSSCOMPILING)
 # The same dispatch as a Windows (PE) build: symbols of each variant object, and every variant
 # run under Wine (skipped without MinGW-w64).
 find_program(HANDRETARGET_MINGW_NM x86_64-w64-mingw32-nm)
@@ -46,3 +50,6 @@ add_test(NAME core.cpu_dispatch_windows
           -DMINGW=${HANDRETARGET_MINGW_CXX} -DNM=${HANDRETARGET_MINGW_NM} -DWINE=${HANDRETARGET_WINE}
           -P ${CMAKE_CURRENT_LIST_DIR}/cpu/windows.cmake)
 set_tests_properties(core.cpu_dispatch_windows PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
+# utf8_path, open_file (core/paths.h): non-ASCII, backslashes, drive letters
+target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/paths_test.cpp)

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <system_error>
 
 #include "handretarget/core/errors.h"
 
@@ -69,7 +70,11 @@ std::wstring widen(const std::string& s) {
   return w;
 }
 
+// In Linux's words where the error has a POSIX counterpart ("Permission denied", not "Access is
+// denied."), so that a message reads the same on both systems; the system's own text otherwise.
 std::string os_error(DWORD code) {
+  const std::error_condition c = std::error_code(static_cast<int>(code), std::system_category()).default_error_condition();
+  if (c.category() == std::generic_category()) return std::strerror(c.value());
   char buf[512];
   DWORD n = FormatMessageA(FORMAT_MESSAGE_FROM_SYSTEM | FORMAT_MESSAGE_IGNORE_INSERTS, nullptr, code, 0, buf,
                            sizeof buf, nullptr);
@@ -180,8 +185,12 @@ void write_file_atomically(const std::string& path, std::string_view bytes) {
   for (int attempt = 0;; ++attempt) {
     if (MoveFileExW(tmp.path.c_str(), wpath.c_str(), MOVEFILE_REPLACE_EXISTING | MOVEFILE_WRITE_THROUGH)) break;
     const DWORD err = GetLastError();
+    const DWORD attributes = GetFileAttributesW(wpath.c_str());
+    if (attributes != INVALID_FILE_ATTRIBUTES && (attributes & FILE_ATTRIBUTE_DIRECTORY)) {
+      throw IoError(path + ": is a directory; cannot replace it with a file");  // Linux's EISDIR message
+    }
     if ((err != ERROR_ACCESS_DENIED && err != ERROR_SHARING_VIOLATION) || attempt >= 100) {
-      throw IoError(path + ": cannot replace it with " + tmp_name + " (" + os_error(err) + ")");
+      throw IoError(path + ": cannot rename " + tmp_name + " over it (" + os_error(err) + ")");
     }
     Sleep(10);
   }
