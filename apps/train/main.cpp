@@ -17,6 +17,7 @@
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/output_paths.h"
 #include "handretarget/train/config.h"
+#include "handretarget/train/ensemble.h"
 #include "handretarget/train/finetune.h"
 #include "handretarget/train/suite.h"
 #include "handretarget/train/svg_plot.h"
@@ -51,8 +52,8 @@ struct TrainArgs {
   bool given(const CLI::Option* o) const { return o->count() > 0; }
 };
 struct EvalArgs {
-  std::string model, metrics, plots;
-  std::vector<std::string> data;
+  std::string metrics, plots;
+  std::vector<std::string> models, data;
   double filter = 0.0;
   CsvArgs csv;
 };
@@ -324,18 +325,31 @@ int run_train(const TrainArgs& a) {
 
 int run_eval(const EvalArgs& a) {
   {
-    std::vector<hr::PathArg> inputs = {{"--model", a.model}};
+    std::vector<hr::PathArg> inputs;
+    add_inputs("--model", a.models, inputs);
     add_inputs("--data", a.data, inputs);
     check_paths(inputs, {{"--metrics", a.metrics}}, a.plots);
   }
-  const auto model = hr::load_trained_model(a.model);
-  if (!hr::is_complete_model(model)) {
-    std::fprintf(stderr, "warning: %s is an unfinished training run's checkpoint (complete: false)\n",
-                 a.model.c_str());
+  std::vector<hr::TrainedModel> models;
+  for (const auto& path : a.models) {
+    models.push_back(hr::load_trained_model(path));
+    if (!hr::is_complete_model(models.back())) {
+      std::fprintf(stderr, "warning: %s is an unfinished training run's checkpoint (complete: false)\n",
+                   path.c_str());
+    }
   }
   const auto recs = hr::load_recordings(a.data, csv_options(a.csv));
-  std::printf("evaluating %s\n", model.summary().c_str());
-  const nlohmann::json m = hr::evaluate_model(model, recs, a.filter);
+  nlohmann::json m;
+  if (models.size() == 1) {
+    std::printf("evaluating %s\n", models.front().summary().c_str());
+    m = hr::evaluate_model(models.front(), recs, a.filter);
+  } else {
+    std::printf("evaluating the chordal-mean ensemble of %zu models, the first %s\n", models.size(),
+                models.front().summary().c_str());
+    std::vector<const hr::TrainedModel*> members;
+    for (const auto& model : models) members.push_back(&model);
+    m = hr::evaluate_ensemble(members, a.models, recs, a.filter);
+  }
   print_figures(m);
   write_metrics(a.metrics, m);
   if (!a.plots.empty()) write_plots(a.plots, m);
@@ -490,7 +504,10 @@ void define_train(CLI::App& cmd, TrainArgs& a) {
 }
 
 void define_eval(CLI::App& cmd, EvalArgs& a) {
-  cmd.add_option("--model", a.model, "the model file")->required()->type_name("MODEL");
+  cmd.add_option("--model", a.models,
+                 "the model file; several: their ensemble, averaged per joint in rotation space (chordal mean)")
+      ->required()
+      ->type_name("MODEL");
   cmd.add_option("--data", a.data, "recordings to evaluate on (every row)")->required()->type_name("C.csv");
   cmd.add_option("--metrics", a.metrics, "write the figures as JSON here")->type_name("OUT.json");
   cmd.add_option("--plots", a.plots, "write SVG charts into this directory")->type_name("DIR");

@@ -10,5 +10,9 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/suite_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rotation_e2e_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/finetune_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/weight_average_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/augment_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ensemble_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/lr_schedule_test.cpp
 )
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cpu_variants_test.cpp)

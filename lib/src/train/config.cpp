@@ -74,12 +74,22 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
       c.plateau.threshold = static_cast<float>(p.get_number("threshold", c.plateau.threshold, Range::closed_open(0, 1)));
       p.finish();
     }
+    c.schedule = t.get_enum("schedule", c.schedule, kScheduleNames);
+    c.warmup_epochs = t.get_int("warmup_epochs", c.warmup_epochs, 0, kMaxEpochs);
     c.seed = t.get<std::uint64_t>("seed", c.seed);
     c.loss = t.get_enum("loss", c.loss, kLossNames);
     c.sin_weight = t.get_number("sin_weight", c.sin_weight, kLossWeight);
     c.geodesic_weight = t.get_number("geodesic_weight", c.geodesic_weight, kLossWeight);
     c.threads = t.get_int("threads", c.threads, 1, kMaxThreads);
     c.early_stop_patience = t.get_int("early_stop_patience", c.early_stop_patience, 0, kMaxEpochs);
+    c.ema_decay = t.get_number("ema_decay", c.ema_decay, Range::closed_open(0, 1));
+    {
+      JsonReader a = t.child("augment");
+      c.augment.noise = a.get_number("noise", c.augment.noise, Range::closed(0, 0.5));
+      c.augment.gain = a.get_number("gain", c.augment.gain, Range::closed(0, 0.5));
+      c.augment.offset = a.get_number("offset", c.augment.offset, Range::closed(0, 0.5));
+      a.finish();
+    }
     t.finish();
     const auto name = c.encoding.find("name");
     const std::string enc = name == c.encoding.end() ? "euler-sincos"
@@ -145,12 +155,16 @@ nlohmann::json TrainConfig::to_json() const {
               {"factor", plateau.factor},
               {"min_lr", plateau.min_lr},
               {"threshold", plateau.threshold}}},
+            {"schedule", enum_name(schedule, kScheduleNames)},
+            {"warmup_epochs", warmup_epochs},
             {"seed", seed},
             {"loss", enum_name(loss, kLossNames)},
             {"sin_weight", sin_weight},
             {"geodesic_weight", geodesic_weight},
             {"threads", threads},
-            {"early_stop_patience", early_stop_patience}}},
+            {"early_stop_patience", early_stop_patience},
+            {"ema_decay", ema_decay},
+            {"augment", {{"noise", augment.noise}, {"gain", augment.gain}, {"offset", augment.offset}}}}},
           {"synergy", synergy.to_json()}};
 }
 

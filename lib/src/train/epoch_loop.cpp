@@ -59,6 +59,7 @@ EpochLoopResult run_epoch_loop(Module& module, Adam& adam, const Matrix& x, cons
       }
       l.backward();
       adam.step();
+      if (options.after_step) options.after_step();
       loss_sum += double(lv) * double(b);
       seen += b;
     }

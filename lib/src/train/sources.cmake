@@ -13,4 +13,8 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/trainer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/svg_plot.cpp
   ${CMAKE_CURRENT_LIST_DIR}/suite.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/weight_average.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/augment.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/ensemble.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/lr_schedule.cpp
 )

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <new>
 #include <numeric>
+#include <optional>
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/parallel.h"
@@ -16,8 +17,11 @@
 #include "handretarget/train/baseline.h"
 #include "handretarget/train/epoch_loop.h"
 #include "handretarget/train/losses.h"
+#include "handretarget/train/lr_schedule.h"
 #include "handretarget/train/metrics.h"
+#include "handretarget/train/augment.h"
 #include "handretarget/train/synergy_training.h"
+#include "handretarget/train/weight_average.h"
 
 namespace handretarget {
 
@@ -289,14 +293,38 @@ TrainResult run_training(const TrainConfig& c, const std::vector<Recording>& tra
   // training.threads: products and Adam split over this many threads (deterministic per count);
   // the evaluation below runs under the same count.
   ScopedThreads threads(c.threads);
+  // training.ema_decay: the average is selected on and written (the writer runs before the
+  // restore observer, which is last); training continues from the raw weights.
+  std::optional<WeightEma> ema;
+  if (c.ema_decay > 0) ema.emplace(*m.model, c.ema_decay);
+  std::optional<EmaRestoreObserver> ema_restore;
+  // training.schedule: the plateau decay or the cosine; either sets the next epoch's rate.
+  CosineObserver cosine(adam, c.adam.lr, c.epochs, c.warmup_epochs);
+  EpochObserver* schedule = &plateau;
+  if (c.schedule == Schedule::kCosine) {
+    adam.set_lr(cosine_warmup_lr(c.adam.lr, 1, c.epochs, c.warmup_epochs));
+    schedule = &cosine;
+  }
+  std::vector<EpochObserver*> observers = {&writer, schedule, &early_stop, &history, &progress};
+  if (ema) observers.push_back(&ema_restore.emplace(*ema));
+  // training.augment: its own stream, so turning it on does not move the shuffle or the dropout.
+  InputAugmenter augment(c.augment, kGloveInputs, c.seed ^ 0xa0c3e47ULL);
+  EpochLoopOptions loop_options{.epochs = c.epochs, .batch_size = c.batch_size, .min_batch = 2,
+                                .shuffle_seed = c.seed ^ 0x5deece66dULL};
+  if (ema) loop_options.after_step = [&] { ema->update(); };
   EpochLoopResult loop;
   try {
     loop = run_epoch_loop(
         *m.model, adam, x_train, y_train,
-        [&](const Tensor& x, const Tensor& y) { return synergy.loss(m.model->forward(x), y, std::cref(loss_fn)); },
-        [&](double) { return batched_loss(m, x_sel, y_sel, loss_fn); },
-        {.epochs = c.epochs, .batch_size = c.batch_size, .min_batch = 2, .shuffle_seed = c.seed ^ 0x5deece66dULL},
-        {&writer, &plateau, &early_stop, &history, &progress});
+        [&](const Tensor& x, const Tensor& y) {
+          const Tensor in = c.augment.enabled() ? Tensor(augment.apply(x.value())) : x;
+          return synergy.loss(m.model->forward(in), y, std::cref(loss_fn));
+        },
+        [&](double) {
+          if (ema) ema->apply();
+          return batched_loss(m, x_sel, y_sel, loss_fn);
+        },
+        loop_options, observers);
   } catch (const TrainingError& e) {
     throw TrainingError(e.what() + writer.saved_note());
   }
@@ -350,8 +378,8 @@ TrainResult train_model(const TrainConfig& c, const std::vector<Recording>& trai
   }
 }
 
-nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recording>& recordings,
-                              double zscore_threshold) {
+Dataset evaluation_rows(const TrainedModel& model, const std::vector<Recording>& recordings, double zscore_threshold,
+                        std::size_t& dropped) {
   for (const auto& r : recordings) {
     if (!(r.layout == model.layout)) {
       throw ConfigError("eval: " + r.source + " has fingers " + r.layout.letters() +
@@ -359,15 +387,39 @@ nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recor
     }
   }
   Dataset d = make_windows(recordings, model.context());
-  std::size_t dropped = 0;
+  dropped = 0;
   if (zscore_threshold > 0) {
     const Indices kept = kept_indices(d, zscore_filter(recordings, zscore_threshold));
     dropped = static_cast<std::size_t>(d.size()) - kept.size();
     d = subset(d, kept);
   }
+  return d;
+}
+
+RowVector published_mse_weights(const TrainedModel& model) {
+  return TrainingLoss(TrainConfig{}, *model.encoding, model.scaler).mse_weights();
+}
+
+ModelFigures figures_from_angles(const TrainedModel& m, const Eigen::MatrixXd& pred_angles, const Dataset& d,
+                                 const RowVector& w) {
+  const Eigen::ArrayXXd d2 = (m.angles_to_scaled(pred_angles) - m.angles_to_scaled(d.angles)).array().square();
+  const double n = static_cast<double>(std::max<Index>(1, d2.size()));
+  ModelFigures f;
+  const std::vector<int> segment = segments_of(d);
+  f.angles = angle_metrics(pred_angles, d.angles, segment);
+  f.poses = pose_metrics(m.layout, pred_angles, d.angles);
+  f.test_mse = d2.sum() / n;
+  f.test_wmse = (d2.rowwise() * w.cast<double>().array()).sum() / n;
+  return f;
+}
+
+nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recording>& recordings,
+                              double zscore_threshold) {
+  std::size_t dropped = 0;
+  const Dataset d = evaluation_rows(model, recordings, zscore_threshold, dropped);
   // test_wmse with the published weights, whatever the model was trained with.
-  const TrainingLoss published(TrainConfig{}, *model.encoding, model.scaler);
-  nlohmann::json j = figures_of(model, d.inputs, d.angles, segments_of(d), published.mse_weights()).to_json(model.layout);
+  nlohmann::json j =
+      figures_of(model, d.inputs, d.angles, segments_of(d), published_mse_weights(model)).to_json(model.layout);
   j["dropped_outliers"] = dropped;
   return j;
 }

@@ -9,6 +9,7 @@
 
 #include "handretarget/core/json_reader.h"
 #include "handretarget/data/split.h"
+#include "handretarget/train/augment.h"
 #include "handretarget/train/optimizer.h"
 #include "handretarget/train/synergy_config.h"
 
@@ -22,6 +23,8 @@ enum class Selection { kValidation, kTest };
 enum class Statistics { kTrain, kAll };
 // training.loss (train/losses.h).
 enum class LossKind { kWeightedMse, kMse, kGeodesic, kMseGeodesic };
+// training.schedule: ReduceLROnPlateau on the selection loss, or cosine with warm-up (train/lr_schedule.h).
+enum class Schedule { kPlateau, kCosine };
 
 // The names configs and metrics files use.
 inline constexpr EnumName<FilterTest> kFilterTestNames[] = {
@@ -33,6 +36,7 @@ inline constexpr EnumName<LossKind> kLossNames[] = {{LossKind::kWeightedMse, "we
                                                     {LossKind::kMse, "mse"},
                                                     {LossKind::kGeodesic, "geodesic"},
                                                     {LossKind::kMseGeodesic, "mse+geodesic"}};
+inline constexpr EnumName<Schedule> kScheduleNames[] = {{Schedule::kPlateau, "plateau"}, {Schedule::kCosine, "cosine"}};
 // split.mode: a config names random or time; by file comes from giving test recordings.
 inline constexpr EnumName<SplitMode> kConfigSplitNames[] = {{SplitMode::kRandom, "random"},
                                                             {SplitMode::kTime, "time"}};
@@ -79,6 +83,8 @@ struct TrainConfig {
   int batch_size = 64;
   AdamOptions adam{1e-3f, 0.9f, 0.999f, 1e-8f, 1e-5f};
   PlateauOptions plateau{10, 0.5f, 0.0f, 1e-4f};
+  Schedule schedule = Schedule::kPlateau;
+  int warmup_epochs = 0;  // of the cosine schedule: the rate rises linearly over these epochs
   std::uint64_t seed = 0;
   // weighted_mse | mse | geodesic | mse+geodesic (train/losses.h). The geodesic ones need
   // encoding rot6d or quat: any other encoding is a ConfigError naming training.loss.
@@ -89,6 +95,11 @@ struct TrainConfig {
   // Stop once this many epochs in a row have not improved the selection loss (0: never; the
   // published protocol trains every epoch).
   int early_stop_patience = 0;
+  // Exponential moving average of the weights (train/weight_average.h): 0 = off; otherwise the
+  // decay in (0, 1), and the average is what is selected, checkpointed and written.
+  double ema_decay = 0.0;
+  // training.augment: noise and per-batch gain/offset of the glove inputs (train/augment.h).
+  AugmentOptions augment;
 
   // "synergy": PCA / autoencoder synergies and the range constraint (train/synergy_config.h).
   SynergyConfig synergy;

@@ -49,6 +49,8 @@ struct EpochLoopOptions {
   Index batch_size = 64;
   Index min_batch = 2;             // 2 for modules with BatchNorm, which cannot train on one row
   std::uint64_t shuffle_seed = 0;  // the batch order's stream is Rng(shuffle_seed)
+  // Called after every optimiser step (the weight average, train/weight_average.h); may be empty.
+  std::function<void()> after_step = nullptr;
 };
 
 struct EpochLoopResult {

@@ -101,4 +101,16 @@ nlohmann::json file_records(const std::vector<std::string>& paths);
 nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recording>& recordings,
                               double zscore_threshold = 0.0);
 
+// The rows evaluate_model judges: windows of every row at the model's context, filtered only
+// when zscore_threshold > 0 (dropped: how many went). ConfigError when a recording's fingers
+// differ from the model's.
+Dataset evaluation_rows(const TrainedModel& model, const std::vector<Recording>& recordings, double zscore_threshold,
+                        std::size_t& dropped);
+// The published loss's column weights for test_wmse (train/losses.h).
+RowVector published_mse_weights(const TrainedModel& model);
+// The figures of predicted angles [d.size(), n_angles] on d, test_mse / test_wmse from the
+// angles re-encoded with m's encoding and scaler (an ensemble's, train/ensemble.h).
+ModelFigures figures_from_angles(const TrainedModel& m, const Eigen::MatrixXd& pred_angles, const Dataset& d,
+                                 const RowVector& w);
+
 }  // namespace handretarget
