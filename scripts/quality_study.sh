@@ -43,6 +43,11 @@ patch_of() {
     base) echo '{}' ;;
     ema) echo '{"training": {"ema_decay": 0.999}}' ;;
     aug) echo '{"training": {"augment": {"noise": 0.01, "gain": 0.05, "offset": 0.03}}}' ;;
+    noise) echo '{"training": {"augment": {"noise": 0.005}}}' ;;
+    drop0) echo '{"model": {"dropout": 0.0}}' ;;
+    drop2) echo '{"model": {"dropout": 0.2}}' ;;
+    lr2) echo '{"training": {"lr": 0.002}}' ;;
+    geo) echo '{"training": {"loss": "mse+geodesic"}}' ;;
     wd) echo '{"training": {"weight_decay": 1e-4}}' ;;
     cosine) echo '{"training": {"schedule": "cosine", "warmup_epochs": 2}}' ;;
     *) echo "unknown variant $1" >&2; return 1 ;;
@@ -121,32 +126,48 @@ stat() {  # numbers on stdin -> "mean ± sd (a / b / c)"
     m = s / NR; ss = 0; for (i = 1; i <= NR; ++i) ss += (v[i] - m) ^ 2
     sd = NR > 1 ? sqrt(ss / (NR - 1)) : 0
     list = sprintf("%.3f", v[1]); for (i = 2; i <= NR; ++i) list = list sprintf(" / %.3f", v[i])
-    printf "%.3f ± %.3f (%s)", m, sd, list }'
+    if (NR == 1) printf "%.3f", m; else printf "%.3f ± %.3f (%s)", m, sd, list }'
 }
-field() {  # variant file-suffix jq-expression -> one value per seed
-  local v="$1" suffix="$2" expr="$3"
-  for seed in $SEEDS; do
-    local f="$OUT/runs/$v-s$seed$suffix.json"
-    [ -f "$f" ] && jq -r "$expr" "$f"
+mean() { awk '{ s += $1 } END { if (NR) printf "%.6f", s / NR }'; }
+# The run files of a variant's seeds, or of its ensemble: prefix and suffix of each.
+runs_of() {
+  local v="$1"
+  case "$v" in
+    ensemble:*) if [ -f "$OUT/runs/ensemble-${v#ensemble:}.pooled.json" ]; then echo "$OUT/runs/ensemble-${v#ensemble:}"; fi ;;
+    *) for seed in $SEEDS; do if [ -f "$OUT/runs/$v-s$seed.json" ]; then echo "$OUT/runs/$v-s$seed"; fi; done ;;
+  esac
+}
+field() {  # variant suffix jq-expression -> one value per run ("" suffix: both files pooled)
+  local v="$1" suffix="$2" expr="$3" r
+  for r in $(runs_of "$v"); do
+    case "$v:$suffix" in ensemble:*:) jq -r "$expr" "$r.pooled.json" ;; *) jq -r "$expr" "$r$suffix.json" ;; esac
+  done
+}
+training_field() {  # the training run's own figures; an ensemble has none
+  case "$1" in ensemble:*) echo "–" ;; *) field "$1" "" "$2" | stat ;; esac
+}
+file_mean() {  # variant jq-expression -> per run, the mean of the two test files' figures
+  local v="$1" expr="$2" r
+  for r in $(runs_of "$v"); do
+    echo "$(jq -r "$expr" "$r.hand_dataset_4.json") $(jq -r "$expr" "$r.hand_dataset_5.json")" | awk '{ print ($1 + $2) / 2 }'
   done
 }
 first=$(ls "$OUT"/runs/*-s*.json | grep -v hand_dataset | head -1)
 recorded=$(jq -r '.geod_smoothness_true_deg * 1000 | round / 1000' "$first")
-echo "| variant | seeds | hand_dataset_4 geodesic (°) | hand_dataset_4 Euler MAE (°) | hand_dataset_5 geodesic (°) | hand_dataset_5 Euler MAE (°) | both: geodesic (°) | both: frame-to-frame geodesic change, predicted (recorded $recorded) (°) | best epoch | s/epoch |"
-echo "|---|---|---|---|---|---|---|---|---|---|"
-for v in $VARIANTS; do
-  n=$(field "$v" "" .seed | wc -l)
+base_geod=$(file_mean base .geod_deg | mean)
+echo "| variant | runs | hand_dataset_4 geodesic (°) | hand_dataset_4 Euler MAE (°) | hand_dataset_5 geodesic (°) | hand_dataset_5 Euler MAE (°) | mean of the two files: geodesic (°) | vs base | mean of the two files: Euler MAE (°) | both pooled: frame-to-frame geodesic change, predicted (recorded $recorded) (°) | best epoch | s/epoch |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
+rows="$VARIANTS"
+for v in $ENSEMBLES; do rows="$rows ensemble:$v"; done
+for v in $rows; do
+  n=$(runs_of "$v" | wc -l)
   [ "$n" -gt 0 ] || continue
-  echo "| $v | $n | $(field "$v" .hand_dataset_4 .geod_deg | stat) | $(field "$v" .hand_dataset_4 .mae_deg | stat) |" \
+  g=$(file_mean "$v" .geod_deg | mean)
+  delta=$(awk -v g="$g" -v b="$base_geod" 'BEGIN { if (b > 0) printf "%+.1f%%", 100 * (g - b) / b; else print "–" }')
+  label="$v"
+  [ "${v#ensemble:}" != "$v" ] && label="ensemble of the ${v#ensemble:} seeds (chordal mean)"
+  echo "| $label | $n | $(field "$v" .hand_dataset_4 .geod_deg | stat) | $(field "$v" .hand_dataset_4 .mae_deg | stat) |" \
     "$(field "$v" .hand_dataset_5 .geod_deg | stat) | $(field "$v" .hand_dataset_5 .mae_deg | stat) |" \
-    "$(field "$v" "" .geod_deg | stat) | $(field "$v" "" .geod_smoothness_pred_deg | stat) |" \
-    "$(field "$v" "" .best_epoch | stat) | $(field "$v" "" .s_per_epoch | stat) |"
-done
-for v in $ENSEMBLES; do
-  e="$OUT/runs/ensemble-$v"
-  [ -f "$e.pooled.json" ] || continue
-  echo "| ensemble of $v (chordal mean, $(jq .ensemble_members "$e.pooled.json") members) | 1 |" \
-    "$(jq .geod_deg "$e.hand_dataset_4.json" | stat) | $(jq .mae_deg "$e.hand_dataset_4.json" | stat) |" \
-    "$(jq .geod_deg "$e.hand_dataset_5.json" | stat) | $(jq .mae_deg "$e.hand_dataset_5.json" | stat) |" \
-    "$(jq .geod_deg "$e.pooled.json" | stat) | $(jq .geod_smoothness_pred_deg "$e.pooled.json" | stat) | – | – |"
+    "$(file_mean "$v" .geod_deg | stat) | $delta | $(file_mean "$v" .mae_deg | stat) |" \
+    "$(field "$v" "" .geod_smoothness_pred_deg | stat) | $(training_field "$v" .best_epoch) | $(training_field "$v" .s_per_epoch) |"
 done

@@ -1,13 +1,15 @@
 // Input augmentation (training.augment): off leaves batches alone; gain and offset are one draw
 // per glove input and batch, shared by a window's frames; noise has the asked spread; the
-// result stays in [0, 1]; seeded; config keys and their ranges.
+// result stays in [0, 1]; seeded; config keys and their ranges; the trainer applies it.
 #include <catch2/catch.hpp>
 
 #include <cmath>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/data/synthetic.h"
 #include "handretarget/train/augment.h"
 #include "handretarget/train/config.h"
+#include "handretarget/train/trainer.h"
 
 using namespace handretarget;
 
@@ -93,4 +95,20 @@ TEST_CASE("augment: config keys, defaults off, ranges named", "[train][augment][
                     Catch::Contains("noise"));
   CHECK_THROWS_WITH(TrainConfig::from_json({{"training", {{"augment", {{"scale", 0.1}}}}}}, "c.json"),
                     Catch::Contains("scale"));
+}
+
+TEST_CASE("augment: a training run with it differs from one without and repeats exactly", "[train][augment][e2e]") {
+  const Recording rec = synthesize({.fingers = 3, .rows = 600, .seed = 4});
+  TrainConfig c;
+  c.epochs = 2;
+  c.threads = 1;
+  c.model = {{"type", "fcnn"}, {"hidden", {16, 16}}, {"between", {"batchnorm", "dropout"}}};
+  const TrainResult plain = train_model(c, {rec}, {}, {});
+  c.augment = {.noise = 0.01, .gain = 0.05, .offset = 0.02};
+  const TrainResult a = train_model(c, {rec}, {}, {});
+  const TrainResult b = train_model(c, {rec}, {}, {});
+  const Eigen::MatrixXd x = rec.inputs.topRows(20);
+  CHECK(a.model.predict_outputs(x) != plain.model.predict_outputs(x));
+  CHECK(a.model.predict_outputs(x) == b.model.predict_outputs(x));
+  CHECK(a.model.training["config"]["training"]["augment"]["gain"] == 0.05);
 }

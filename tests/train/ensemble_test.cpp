@@ -73,7 +73,7 @@ TEST_CASE("ensemble evaluation: identical members give the model's figures; mism
   c.epochs = 2;
   c.threads = 1;
   c.encoding = {{"name", "rot6d"}};
-  c.model = {{"type", "fcnn"}, {"hidden", {16}}, {"between", {"batchnorm", "dropout"}}};
+  c.model = {{"type", "fcnn"}, {"hidden", {16, 16}}, {"between", {"batchnorm", "dropout"}}};
   const TrainResult one = train_model(c, {train}, {test}, {});
   c.seed = 1;
   const TrainResult two = train_model(c, {train}, {test}, {});

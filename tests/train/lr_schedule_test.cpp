@@ -30,7 +30,7 @@ TEST_CASE("cosine schedule: config keys and a run that follows it", "[train][sch
                     Catch::Contains("schedule"));
   TrainConfig c = TrainConfig::from_json(
       {{"training", {{"schedule", "cosine"}, {"warmup_epochs", 2}, {"epochs", 5}, {"threads", 1}}},
-       {"model", {{"type", "fcnn"}, {"hidden", {16}}, {"between", {"batchnorm", "dropout"}}}}},
+       {"model", {{"type", "fcnn"}, {"hidden", {16, 16}}, {"between", {"batchnorm", "dropout"}}}}},
       "c.json");
   CHECK(c.schedule == Schedule::kCosine);
   CHECK(TrainConfig::from_json(c.to_json(), "again").warmup_epochs == 2);
