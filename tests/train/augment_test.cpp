@@ -10,6 +10,7 @@
 #include "handretarget/train/augment.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/trainer.h"
+#include "train/small_fcnn_config.h"
 
 using namespace handretarget;
 
@@ -99,10 +100,7 @@ TEST_CASE("augment: config keys, defaults off, ranges named", "[train][augment][
 
 TEST_CASE("augment: a training run with it differs from one without and repeats exactly", "[train][augment][e2e]") {
   const Recording rec = synthesize({.fingers = 3, .rows = 600, .seed = 4});
-  TrainConfig c;
-  c.epochs = 2;
-  c.threads = 1;
-  c.model = {{"type", "fcnn"}, {"hidden", {16, 16}}, {"between", {"batchnorm", "dropout"}}};
+  TrainConfig c = test::small_fcnn_config(2, 16);
   const TrainResult plain = train_model(c, {rec}, {}, {});
   c.augment = {.noise = 0.01, .gain = 0.05, .offset = 0.02};
   const TrainResult a = train_model(c, {rec}, {}, {});

@@ -14,6 +14,7 @@
 #include "handretarget/data/synthetic.h"
 #include "handretarget/train/ensemble.h"
 #include "handretarget/train/trainer.h"
+#include "train/small_fcnn_config.h"
 
 using namespace handretarget;
 
@@ -69,11 +70,8 @@ TEST_CASE("ensemble evaluation: identical members give the model's figures; mism
           "[train][ensemble][e2e]") {
   const Recording train = synthesize({.fingers = 3, .rows = 800, .seed = 8});
   const Recording test = synthesize({.fingers = 3, .rows = 200, .seed = 9});
-  TrainConfig c;
-  c.epochs = 2;
-  c.threads = 1;
+  TrainConfig c = test::small_fcnn_config(2, 16);
   c.encoding = {{"name", "rot6d"}};
-  c.model = {{"type", "fcnn"}, {"hidden", {16, 16}}, {"between", {"batchnorm", "dropout"}}};
   const TrainResult one = train_model(c, {train}, {test}, {});
   c.seed = 1;
   const TrainResult two = train_model(c, {train}, {test}, {});

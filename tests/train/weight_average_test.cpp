@@ -15,6 +15,7 @@
 #include "handretarget/train/epoch_loop.h"
 #include "handretarget/train/trainer.h"
 #include "handretarget/train/weight_average.h"
+#include "train/small_fcnn_config.h"
 
 using namespace handretarget;
 namespace fs = std::filesystem;
@@ -107,10 +108,7 @@ TEST_CASE("ema: training writes the averaged weights, the same file reloads, its
           "[train][ema][e2e]") {
   const Recording train = synthesize({.fingers = 3, .rows = 1500, .seed = 5});
   const Recording test = synthesize({.fingers = 3, .rows = 400, .seed = 6});
-  TrainConfig c;
-  c.epochs = 4;
-  c.threads = 1;
-  c.model = {{"type", "fcnn"}, {"hidden", {32, 32}}, {"between", {"batchnorm", "dropout"}}};
+  TrainConfig c = test::small_fcnn_config(4, 32);
   const std::string path = (fs::temp_directory_path() / "hr_ema_test.hrm").string();
   fs::remove(path);
   TrainOptions opts;
