@@ -14,7 +14,7 @@
 #   VARIANTS ["base ema aug wd cosine best"]: levers joined by "+" combine (ema+cosine), and
 #            "@N" trains N epochs instead of EPOCHS (base@60); "best" trains configs/transformer-rot6d-best.json
 #            for its own training.epochs
-#   ENSEMBLES ["base"] variants whose seeds are averaged
+#   ENSEMBLES ["base"] variants whose seeds are averaged (set and empty: none)
 # Each variant is configs/transformer-rot6d.json with its levers' patches (below) merged in by jq,
 # except "best", which is configs/transformer-rot6d-best.json as committed. A run whose files exist is
 # skipped, so an interrupted study resumes. Needs jq (apt-get install jq).
@@ -27,7 +27,7 @@ EPOCHS="${EPOCHS:-30}"
 SEEDS="${SEEDS:-0 1 2}"
 JOBS="${JOBS:-2}"
 VARIANTS="${VARIANTS:-base ema aug wd cosine best}"
-ENSEMBLES="${ENSEMBLES:-base}"
+ENSEMBLES="${ENSEMBLES-base}"  # set and empty: no ensembles
 TABLE_ONLY="${TABLE_ONLY:-0}"
 BIN="$BUILD/apps/train/handretarget-train"
 [ -x "$BIN" ] || { echo "no $BIN: run scripts/build.sh first" >&2; exit 1; }
