@@ -34,6 +34,9 @@ if [ ! -f "$WINEPREFIX/.handretarget-ready" ]; then
   wineserver -w
   touch "$WINEPREFIX/.handretarget-ready"
 fi
+# A program that crashes under Wine starts winedbg, which waits for ever (seen here: two crashed
+# tests held ctest until it was killed); without the automatic debugger the crash is a failed test.
+wine reg add 'HKLM\Software\Microsoft\Windows NT\CurrentVersion\AeDebug' /v Auto /t REG_SZ /d 0 /f >/dev/null 2>&1
 # A persistent wineserver: each of the few hundred test processes then starts in ~0.3 s, not ~5 s.
 # One left running for this prefix by an earlier run (or a build) would make `-p` fail: end it.
 wineserver -k >/dev/null 2>&1 || true

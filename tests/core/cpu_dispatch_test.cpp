@@ -9,7 +9,9 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/cpu/dispatch.h"
@@ -29,8 +31,10 @@ std::vector<float> random_floats(std::size_t n, std::uint64_t seed) {
 }
 
 // C = (acc ? C0 : 0) + op(A) op(B) with the given layouts; returns the worst error relative to
-// the sum of magnitudes (a float dot product of length k is within k ulp of that).
-double check_gemm(const cpu::KernelTable& kt, bool ta, bool tb, long m, long n, long k, bool acc,
+// the sum of magnitudes (a float dot product of length k is within k ulp of that), or infinity
+// if anything past column n changed. No Catch2 assertions: threads call it (Catch2 is not
+// thread-safe).
+double gemm_error(const cpu::KernelTable& kt, bool ta, bool tb, long m, long n, long k, bool acc,
                   std::vector<float>* out = nullptr) {
   const long lda = (ta ? m : k) + 3, ldb = (tb ? k : n) + 1, ldc = n + 5;
   const auto a = random_floats(static_cast<std::size_t>((ta ? k : m) * lda), 11 + m);
@@ -52,11 +56,20 @@ double check_gemm(const cpu::KernelTable& kt, bool ta, bool tb, long m, long n, 
                                   std::max(mag, 1e-30));
     }
     for (long j = n; j < ldc; ++j) {  // past n: untouched
-      REQUIRE(c[static_cast<std::size_t>(i * ldc + j)] == c0[static_cast<std::size_t>(i * ldc + j)]);
+      if (c[static_cast<std::size_t>(i * ldc + j)] != c0[static_cast<std::size_t>(i * ldc + j)]) {
+        return std::numeric_limits<double>::infinity();
+      }
     }
   }
   if (out != nullptr) *out = c;
   return worst;
+}
+
+double check_gemm(const cpu::KernelTable& kt, bool ta, bool tb, long m, long n, long k, bool acc,
+                  std::vector<float>* out = nullptr) {
+  const double e = gemm_error(kt, ta, tb, m, n, k, acc, out);
+  REQUIRE(std::isfinite(e));  // columns past n untouched
+  return e;
 }
 
 }  // namespace
@@ -131,6 +144,35 @@ TEST_CASE("GEMM: each variant is deterministic and agrees with baseline to float
     for (std::size_t i = 0; i < c1.size(); ++i) worst = std::max(worst, double(std::abs(c1[i] - base[i])));
     // Sums of 257 terms of magnitude <= 1 (|sum| ~ 10): a few ulp of 16.
     CHECK(worst <= 64 * 16 * 6e-8);
+  }
+}
+
+// The GEMM packs into a per-thread buffer that is freed when the thread ends. On MinGW a
+// thread_local with a destructor runs after its storage has been freed, which crashed most
+// threads that had trained under Wine (a wild _aligned_free) once other threads had reused that
+// memory: so threads end here while others allocate. LeakSanitizer checks the free.
+TEST_CASE("GEMM: threads that used the packing buffer end cleanly while others allocate",
+          "[core][cpu]") {
+  for (cpu::Variant v : cpu::supported_variants()) {
+    const cpu::KernelTable& kt = cpu::kernels(v);
+    CAPTURE(cpu::name(v));
+    constexpr int kThreads = 4;
+    for (int round = 0; round < 8; ++round) {
+      std::vector<double> worst(kThreads, 1.0);
+      std::vector<std::thread> workers;
+      for (int t = 0; t < kThreads; ++t) {
+        workers.emplace_back([&, t] {
+          // Small, then larger (the buffer grows), then small blocks like a training step's.
+          const double small = gemm_error(kt, false, true, 5, 33, 31, false);
+          const double large = gemm_error(kt, true, false, 64 + round + t, 40, 300, true);
+          worst[static_cast<std::size_t>(t)] = std::max(small / 33, large / 302);
+          std::vector<std::vector<float>> churn;
+          for (int i = 0; i < 64; ++i) churn.emplace_back(static_cast<std::size_t>(8 + i), 1.0f);
+        });
+      }
+      for (std::thread& w : workers) w.join();
+      for (double w : worst) CHECK(w <= 6e-8);
+    }
   }
 }
 

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <memory>
 #include <mutex>
+#include <new>
 
 #include <Eigen/Core>
 
@@ -12,6 +13,16 @@
 #endif
 
 #include "handretarget/core/errors.h"
+
+#ifdef _WIN32
+#ifndef WIN32_LEAN_AND_MEAN
+#define WIN32_LEAN_AND_MEAN
+#endif
+#ifndef NOMINMAX
+#define NOMINMAX
+#endif
+#include <windows.h>
+#endif
 
 namespace handretarget::cpu {
 
@@ -98,23 +109,58 @@ const KernelTable& selected() {
   return *g_state.table.load(std::memory_order_acquire);
 }
 
-// 64-byte aligned floats, grown on demand.
+// The GEMM's packing buffer: 64-byte aligned floats per thread, grown on demand, freed when the
+// thread ends.
 struct Workspace {
-  struct Free {
-    void operator()(float* p) const { ::operator delete[](p, std::align_val_t{64}); }
-  };
-  std::unique_ptr<float[], Free> data;
+  float* data = nullptr;
   long size = 0;
   float* get(long n) {
     if (n > size) {
-      data.reset(static_cast<float*>(
-          ::operator new[](static_cast<std::size_t>(n) * sizeof(float), std::align_val_t{64})));
+      release();
+      data = static_cast<float*>(
+          ::operator new[](static_cast<std::size_t>(n) * sizeof(float), std::align_val_t{64}));
       size = n;
     }
-    return data.get();
+    return data;
+  }
+  void release() {
+    if (data != nullptr) ::operator delete[](data, std::align_val_t{64});
+    data = nullptr;
+    size = 0;
   }
 };
-thread_local Workspace t_work;
+
+#ifdef _WIN32
+// Not a thread_local with a destructor: MinGW's thread_local storage (emutls) is freed when a
+// thread ends *before* the destructors of its thread_local objects run (both are winpthreads key
+// destructors, and emutls' key is created first), so such a destructor reads freed memory; under
+// Wine every multi-threaded training run crashed in it, in _aligned_free, most of the time.
+// Fiber-local storage's callback runs at thread exit on its own.
+void NTAPI free_workspace(void* p) {
+  auto* w = static_cast<Workspace*>(p);
+  if (w == nullptr) return;
+  w->release();
+  delete w;
+}
+Workspace& this_thread_workspace() {
+  static const DWORD index = ::FlsAlloc(free_workspace);
+  if (index == FLS_OUT_OF_INDEXES) throw std::bad_alloc();
+  auto* w = static_cast<Workspace*>(::FlsGetValue(index));
+  if (w == nullptr) {
+    auto owned = std::make_unique<Workspace>();
+    if (!::FlsSetValue(index, owned.get())) throw std::bad_alloc();
+    w = owned.release();
+  }
+  return *w;
+}
+#else
+struct ThreadWorkspace {
+  Workspace w;
+  ~ThreadWorkspace() { w.release(); }
+};
+thread_local ThreadWorkspace t_work;
+Workspace& this_thread_workspace() { return t_work.w; }
+#endif
 
 }  // namespace
 
@@ -224,7 +270,7 @@ void gemm(const KernelTable& t, bool trans_a, bool trans_b, long m, long n, long
     eigen_gemm(trans_a, trans_b, m, n, k, a, lda, b, ldb, c, ldc, accumulate);
     return;
   }
-  float* work = t_work.get(t.gemm_work_floats(m, n, k));
+  float* work = this_thread_workspace().get(t.gemm_work_floats(m, n, k));
   t.gemm(trans_a, trans_b, m, n, k, a, lda, b, ldb, c, ldc, accumulate, work);
 }
 
