@@ -18,7 +18,19 @@ mkdir -p "$OUT"
 
 # rows FILE FIRST COUNT OUT: the header and data rows FIRST..FIRST+COUNT-1 (1-based) of FILE.
 rows() { awk -v a="$2" -v n="$3" 'NR == 1 || (NR - 1 >= a && NR - 1 < a + n)' "$1" > "$4"; }
-field() { python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"; }
+# field FILE KEY: a number of a metrics JSON file, printed as the former Python one-liner did
+# (a float as Python's repr, "1e-05" not "0.00001"), so the CSV and table below are unchanged by
+# the port to node. JSON.parse cannot tell 5.0 from 5: a whole number prints as 5, where Python
+# printed 5.0 for a float; geodesic and MAE figures are never whole in practice.
+field() {
+  node --input-type=module -e '
+    import fs from "node:fs";
+    import { repr } from "./scripts/number_format.mjs";
+    const [file, key] = process.argv.slice(1);
+    const v = JSON.parse(fs.readFileSync(file, "utf8"))[key];
+    if (typeof v !== "number") { console.error(`error: ${file}: "${key}" is ${JSON.stringify(v)}, not a number`); process.exit(1); }
+    console.log(Number.isInteger(v) ? String(v) : repr(v));' "$1" "$2"
+}
 geod() { field "$1" geod_deg; }
 mae() { field "$1" mae_deg; }
 cpu() { /usr/bin/time -f "%U %S" -o "$1.time" "${@:2}" > "$1.log"; awk '{printf "%.1f", $1 + $2}' "$1.time"; }

@@ -7,6 +7,8 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { fixed } from './number_format.mjs';
 
+let resultsDir = '.';
+
 function load(dir, name) {
   const p = path.join(dir, `${name}.json`);
   if (!fs.existsSync(p)) return null;
@@ -21,7 +23,7 @@ function load(dir, name) {
 // "undefined".
 function num(m, key, file) {
   const v = m[key];
-  if (typeof v !== 'number') throw new Error(`${file}.json: "${key}" is ${JSON.stringify(v)}, not a number`);
+  if (typeof v !== 'number') throw new Error(`${path.join(resultsDir, file)}.json: "${key}" is ${JSON.stringify(v)}, not a number`);
   return v;
 }
 
@@ -137,6 +139,7 @@ function anchorTable(d) {
 }
 
 const d = process.argv[2] ?? 'build/results';
+resultsDir = d;
 try {
   print('### Published settings, random split\n');
   mainTable(d);

@@ -3,7 +3,7 @@
 # rot6d, quat and rot6d with the geodesic loss, on the real recordings, random split and by-file
 # split (train hand_dataset_3_fingers.csv; test every row of hand_dataset_4.csv + _5.csv), several
 # seeds, best epoch on validation; then the PyTorch reference (shared/anchors/rot6d_reference.py)
-# on the by-file split, and the Markdown table (scripts/rotation_table.py).
+# on the by-file split, and the Markdown table (scripts/rotation_table.mjs).
 #
 # Environment (defaults in brackets):
 #   BUILD [build]            a Release build of this checkout (scripts/build.sh)
@@ -77,4 +77,4 @@ if [ "$REFERENCE" = 1 ]; then
   done
 fi
 
-python3 scripts/rotation_table.py "$OUT" | tee "$OUT/table.md"
+node scripts/rotation_table.mjs "$OUT" | tee "$OUT/table.md"
