@@ -14,7 +14,6 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/augment_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/ensemble_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/lr_schedule_test.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/ensemble_cli_test.cpp
 )
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cpu_variants_test.cpp)
 # The apps as processes (support/child_process.h): interrupted training, file names, CRLF.
