@@ -95,7 +95,17 @@ HR_INLINE void swap_blocks(vec& a, vec& b) {
     lo[l] = (l & H) == 0 ? l : kW + l - H;
     hi[l] = (l & H) == 0 ? l + H : kW + l;
   }
+#if defined(__clang__)
+  // clang has no __builtin_shuffle; the indices are constants after unrolling, so this loop
+  // becomes the same two-register shuffles.
+  vec na, nb;
+  for (int l = 0; l < kW; ++l) {
+    na[l] = lo[l] < kW ? a[lo[l]] : b[lo[l] - kW];
+    nb[l] = hi[l] < kW ? a[hi[l]] : b[hi[l] - kW];
+  }
+#else
   const vec na = __builtin_shuffle(a, b, lo), nb = __builtin_shuffle(a, b, hi);
+#endif
   a = na;
   b = nb;
 }
