@@ -6,13 +6,13 @@
 #include <string>
 
 #include "common/cli.h"
-#include "handretarget/core/cpu.h"
 #include "common/utf8_args.h"
+#include "handretarget/core/cpu.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
+#include "handretarget/export/onnx_export.h"
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/output_paths.h"
-#include "handretarget/export/onnx_export.h"
 #include "handretarget/serve/glove_inputs.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"

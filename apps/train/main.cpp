@@ -9,15 +9,15 @@
 #include <vector>
 
 #include "common/cli.h"
-#include "handretarget/core/cpu.h"
 #include "common/utf8_args.h"
+#include "handretarget/core/cpu.h"
 #include "handretarget/core/errors.h"
+#include "handretarget/core/paths.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/output_paths.h"
-#include "handretarget/core/paths.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/ensemble.h"
 #include "handretarget/train/finetune.h"
