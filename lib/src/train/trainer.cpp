@@ -14,12 +14,12 @@
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/sha256.h"
+#include "handretarget/train/augment.h"
 #include "handretarget/train/baseline.h"
 #include "handretarget/train/epoch_loop.h"
 #include "handretarget/train/losses.h"
 #include "handretarget/train/lr_schedule.h"
 #include "handretarget/train/metrics.h"
-#include "handretarget/train/augment.h"
 #include "handretarget/train/synergy_training.h"
 #include "handretarget/train/weight_average.h"
 
@@ -193,21 +193,25 @@ double batched_loss(const TrainedModel& m, const Matrix& x, const Matrix& y, con
   return loss.evaluate(m.outputs_to_scaled(m.predict_outputs(x.cast<double>())).cast<float>(), y);
 }
 
-ModelFigures figures_of(const TrainedModel& m, const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& angles,
-                        const std::vector<int>& segment, const RowVector& w) {
-  // One decode serves the angle and the position figures.
-  const Matrix out = m.predict_outputs(inputs);
-  const Eigen::MatrixXd pred_scaled = m.outputs_to_scaled(out);
-  const Eigen::MatrixXd true_scaled = m.angles_to_scaled(angles);
-  const Eigen::ArrayXXd d2 = (pred_scaled - true_scaled).array().square();
+// The figures of predictions given both as scaled targets (for the MSEs) and as angles.
+ModelFigures figures_of_predictions(const TrainedModel& m, const Eigen::MatrixXd& pred_scaled,
+                                    const Eigen::MatrixXd& pred_angles, const Eigen::MatrixXd& angles,
+                                    const std::vector<int>& segment, const RowVector& w) {
+  const Eigen::ArrayXXd d2 = (pred_scaled - m.angles_to_scaled(angles)).array().square();
   const double n = static_cast<double>(std::max<Index>(1, d2.size()));
   ModelFigures f;
-  const Eigen::MatrixXd pred_angles = m.scaled_to_angles(pred_scaled);
   f.angles = angle_metrics(pred_angles, angles, segment);
   f.poses = pose_metrics(m.layout, pred_angles, angles);
   f.test_mse = d2.sum() / n;
   f.test_wmse = (d2.rowwise() * w.cast<double>().array()).sum() / n;
   return f;
+}
+
+ModelFigures figures_of(const TrainedModel& m, const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& angles,
+                        const std::vector<int>& segment, const RowVector& w) {
+  // One decode serves the angle and the position figures.
+  const Eigen::MatrixXd pred_scaled = m.outputs_to_scaled(m.predict_outputs(inputs));
+  return figures_of_predictions(m, pred_scaled, m.scaled_to_angles(pred_scaled), angles, segment, w);
 }
 
 void evaluate_test(const TrainConfig& c, const PreparedData& d, const TrainedModel& m, const TrainingLoss& loss,
@@ -404,15 +408,7 @@ RowVector published_mse_weights(const TrainedModel& model) {
 
 ModelFigures figures_from_angles(const TrainedModel& m, const Eigen::MatrixXd& pred_angles, const Dataset& d,
                                  const RowVector& w) {
-  const Eigen::ArrayXXd d2 = (m.angles_to_scaled(pred_angles) - m.angles_to_scaled(d.angles)).array().square();
-  const double n = static_cast<double>(std::max<Index>(1, d2.size()));
-  ModelFigures f;
-  const std::vector<int> segment = segments_of(d);
-  f.angles = angle_metrics(pred_angles, d.angles, segment);
-  f.poses = pose_metrics(m.layout, pred_angles, d.angles);
-  f.test_mse = d2.sum() / n;
-  f.test_wmse = (d2.rowwise() * w.cast<double>().array()).sum() / n;
-  return f;
+  return figures_of_predictions(m, m.angles_to_scaled(pred_angles), pred_angles, d.angles, segments_of(d), w);
 }
 
 nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recording>& recordings,
