@@ -11,6 +11,9 @@
 #        (default: unset, i.e. the config's default, training.threads = the hardware's threads up
 #        to 2); TORCH_THREADS (default 2) torch's training threads (the issue's set-up).
 #
+# The round-trip rows also run against bench/transport_floor.c (the same framing, no model): the
+# floor that loopback TCP, the scheduler and the clients set on this machine.
+#
 # Run from the project root (../shared must resolve). Needs the Debian packages of
 # ../shared/anchors/README.md. The machine is shared: every figure is a median or a mean over
 # many calls, and the ratios are what to compare.
@@ -114,6 +117,27 @@ for busy in 50 0; do
   done
 done
 
+# The transport floor: bench/transport_floor.c answers the same frames with no model; the same
+# clients against it show what loopback TCP and the scheduler alone cost on this machine.
+gcc -O2 -o "$OUT/transport_floor" bench/transport_floor.c
+port=$((65300 + RANDOM % 100))
+"$OUT/transport_floor" $port > "$OUT/floor_server.log" 2>&1 &
+pid=$!
+sleep 0.5
+echo "== transport floor (port $port)"
+"$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 1 --requests "$REQUESTS" > "$OUT/floor_rtt.txt"
+for mode in blocking loop spin; do
+  case $mode in
+    blocking) extra=() ;;
+    loop) extra=(--threads 1) ;;
+    spin) extra=(--threads 1 --spin) ;;
+  esac
+  "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 16 "${extra[@]}" \
+      --requests $((REQUESTS / 4)) > "$OUT/floor_rtt16_${mode}.txt"
+done
+kill $pid 2>/dev/null || true
+wait $pid 2>/dev/null || true
+
 # --- table ---------------------------------------------------------------------------------------
 $PY - "$OUT" <<'EOF'
 import json, re, sys
@@ -148,6 +172,13 @@ for busy in (50, 0):
                        ("spin", "1 spinning event-loop client")):
         _, o16 = rtt(f"ours_rtt16_{mode}_busy{busy}.txt")
         rows.append((f"fcnn 16 clients p99, {what} (--busy-poll {busy})", float("nan"), o16, "us"))
+fp50, fp99 = rtt("floor_rtt.txt")
+rows.append(("transport floor (no model), 1 client, round trip p50", float("nan"), fp50, "us"))
+rows.append(("transport floor (no model), 1 client, round trip p99", float("nan"), fp99, "us"))
+for mode, what in (("blocking", "16 blocking client threads"), ("loop", "1 event-loop client"),
+                   ("spin", "1 spinning event-loop client")):
+    _, f16 = rtt(f"floor_rtt16_{mode}.txt")
+    rows.append((f"transport floor (no model), 16 clients p99, {what}", float("nan"), f16, "us"))
 for name in sorted(n for n in bench if n.startswith("BM_TrainEpoch")):
     real, cpu = med_us(name)
     rows.append((f"{name} (10,000 rows, ms; cpu {cpu/1e3:.0f})", float("nan"), real / 1e3, "ms"))
