@@ -1,5 +1,6 @@
 # One bench executable; each layer appends its bench_*.cpp to this list.
 add_executable(handretarget_bench
+  bench_memory.cpp
   bench_predict.cpp
   bench_train.cpp
 )
