@@ -1,4 +1,4 @@
-// The packed dense kernels of the inference plans (lib/src/models/inference_matvec.h, compiled in
+// The packed dense kernels of the inference plans (lib/src/core/inference_matvec.h, compiled in
 // core/cpu/kernels_variant.cpp) against a plain double-precision reference, for every CPU variant
 // this machine runs (baseline is the fallback of CPUs without AVX2/AVX-512), on sizes that are and
 // are not multiples of the 16-output panel, one row and several, with and without bias, residual
@@ -11,8 +11,8 @@
 
 #include "handretarget/core/cpu.h"
 #include "handretarget/core/random.h"
-#include "models/inference_kernels.h"
-#include "models/inference_matvec.h"
+#include "core/inference_kernels.h"
+#include "core/inference_matvec.h"
 
 using namespace handretarget;
 using inference::Act;

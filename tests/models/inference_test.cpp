@@ -1,4 +1,6 @@
-// compile_inference's dedicated plans against the eval-mode training graph (the generic plan).
+// compile_inference's plans (each model lowered through core/inference_plan.h) against the
+// eval-mode training graph (the generic plan) and, bit for bit, against the hand-written plans
+// they replaced (legacy_plans.h); and a model without a lowering on the generic path.
 //
 // Tolerance: the plans reorder float sums (BatchNorm folded into the next layer's weights,
 // out_proj folded into V at context 1), which moves results by a few float ulps per layer;
@@ -12,6 +14,7 @@
 #include "handretarget/data/encoding.h"
 #include "handretarget/models/inference.h"
 #include "handretarget/models/model.h"
+#include "legacy_plans.h"
 
 using namespace handretarget;
 
@@ -68,7 +71,112 @@ void check_plan_matches_graph(Model& m, int samples = 20) {
   }
 }
 
+// The lowered plan and the hand-written one it replaced give the same bits on random inputs.
+void check_same_as_legacy(const Model& m, const InferencePlan& legacy, int samples = 8) {
+  const auto plan = compile_inference(m);
+  REQUIRE(plan->input_size() == legacy.input_size());
+  REQUIRE(plan->output_size() == legacy.output_size());
+  auto ws = plan->make_workspace();
+  auto lws = legacy.make_workspace();
+  Rng rng(7);
+  std::vector<float> x(static_cast<std::size_t>(m.input_size()));
+  std::vector<float> y(static_cast<std::size_t>(m.output_size())), ref(y.size());
+  for (int s = 0; s < samples; ++s) {
+    for (float& v : x) v = 2.0f * rng.uniform_float() - 0.5f;
+    plan->run(x.data(), y.data(), *ws);
+    legacy.run(x.data(), ref.data(), *lws);
+    CAPTURE(s);
+    CHECK(y == ref);
+  }
+}
+
 }  // namespace
+
+TEST_CASE("FCNN plan: every between combination at depths 1 to 3, against the graph and the old plan",
+          "[models][inference]") {
+  const std::size_t depth = GENERATE(1u, 2u, 3u);
+  const int context = GENERATE(1, 2);
+  const std::vector<Index> widths = {20, 33, 16};
+  const std::vector<std::string> kinds = {"batchnorm", "dropout", "none"};
+  std::size_t combos = 1;
+  for (std::size_t i = 0; i < depth; ++i) combos *= kinds.size();
+  for (std::size_t c = 0; c < combos; ++c) {
+    std::vector<std::string> between;
+    for (std::size_t i = 0, k = c; i < depth; ++i, k /= kinds.size()) between.push_back(kinds[k % kinds.size()]);
+    const std::vector<Index> hidden(widths.begin(), widths.begin() + static_cast<std::ptrdiff_t>(depth));
+    CAPTURE(depth, context, between);
+    auto m = make_model({{"type", "fcnn"}, {"hidden", hidden}, {"between", between}, {"leaky_slope", 0.05}},
+                        io_for("TIM", context), 11 + c);
+    perturb(*m, 31 + c);
+    check_plan_matches_graph(*m, 4);
+    check_same_as_legacy(*m, *legacy::make_fcnn_plan(dynamic_cast<const Fcnn&>(*m)));
+  }
+}
+
+TEST_CASE("Transformer plan gives the old plan's bits at contexts 1 and more",
+          "[models][inference][transformer]") {
+  const int context = GENERATE(1, 2, 5);
+  const char* letters = GENERATE("TIM", "TIMRP");
+  CAPTURE(context, letters);
+  auto m = make_model({{"type", "transformer"}, {"d_model", 32}, {"heads", 4}, {"layers", 2}, {"ff", 48}},
+                      io_for(letters, context), 12);
+  perturb(*m, 24);
+  m->eval();
+  check_same_as_legacy(*m, *legacy::make_transformer_plan(dynamic_cast<const HandTransformer&>(*m)));
+}
+
+TEST_CASE("Transformer plan gives the old plan's bits: published sizes, synergy, no encoder layer",
+          "[models][inference][transformer]") {
+  const int context = GENERATE(1, 3);
+  CAPTURE(context);
+  std::vector<std::unique_ptr<Model>> models;
+  models.push_back(make_model({{"type", "transformer"}}, io_for("TIM", context), 13));
+  ModelIo io = io_for("TIM", context);
+  io.outputs = 5;
+  models.push_back(make_model({{"type", "transformer"}, {"d_model", 16}, {"heads", 2}, {"layers", 1},
+                               {"ff", 24}, {"embed_hidden", 8}, {"head_hidden", 6}, {"synergy_outputs", 5}},
+                              io, 14));
+  models.push_back(make_model({{"type", "transformer"}, {"d_model", 16}, {"heads", 2}, {"layers", 0}},
+                              io_for("TIM", context), 15));
+  for (auto& m : models) {
+    perturb(*m, 25);
+    m->eval();
+    check_plan_matches_graph(*m, 4);
+    check_same_as_legacy(*m, *legacy::make_transformer_plan(dynamic_cast<const HandTransformer&>(*m)));
+  }
+}
+
+namespace {
+// A model with no lower_plan: y0 = x0^2 + x1^2, y1 = x2 + x3.
+class Unlowered : public Model {
+ public:
+  Unlowered() : io_{4, 1, 2, {2}} {}
+  std::string kind() const override { return "unlowered"; }
+  nlohmann::json architecture() const override { return {{"type", "unlowered"}}; }
+  const ModelIo& io() const override { return io_; }
+  Tensor forward(const Tensor& x) override {
+    Matrix y(x.rows(), 2);
+    y.col(0) = x.value().leftCols(2).array().square().matrix().rowwise().sum();
+    y.col(1) = x.value().rightCols(2).rowwise().sum();
+    return Tensor(std::move(y));
+  }
+
+ private:
+  ModelIo io_;
+};
+}  // namespace
+
+TEST_CASE("A model without a lowering gets the generic plan", "[models][inference]") {
+  Unlowered m;
+  const auto plan = compile_inference(m);
+  REQUIRE(plan->input_size() == 4);
+  REQUIRE(plan->output_size() == 2);
+  const std::vector<float> x = {1.0f, 2.0f, 3.0f, -5.0f};
+  std::vector<float> y(2);
+  plan->run(x.data(), y.data(), *plan->make_workspace());
+  CHECK(y[0] == 5.0f);   // 1 + 4
+  CHECK(y[1] == -2.0f);  // 3 - 5
+}
 
 TEST_CASE("FCNN plan equals the eval graph (BatchNorm folded, dropout gone)",
           "[models][inference]") {

@@ -6,4 +6,5 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/layer_norm_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/attention_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/transformer_layer_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/lowering_test.cpp
 )

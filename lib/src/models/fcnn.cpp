@@ -112,4 +112,14 @@ OnnxValue Fcnn::lower_onnx(const OnnxValue& windows) const {
   return out_->lower_onnx(h);
 }
 
+PlanValue Fcnn::lower_plan(PlanBuilder& b, const PlanValue& x) const {
+  PlanValue h = x;
+  for (const Block& blk : blocks_) {
+    h = blk.linear->lower_plan(b, h, {.act = PlanAct::leaky_relu, .slope = options_.leaky_slope});
+    if (blk.norm) h = blk.norm->lower_plan(b, h);
+    if (blk.drop) h = blk.drop->lower_plan(b, h);
+  }
+  return out_->lower_plan(b, h);
+}
+
 }  // namespace handretarget

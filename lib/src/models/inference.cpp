@@ -1,8 +1,7 @@
 #include "handretarget/models/inference.h"
 
 #include <cstring>
-
-#include "inference_plans.h"
+#include <stdexcept>
 
 namespace handretarget {
 
@@ -31,9 +30,15 @@ class GenericPlan : public InferencePlan {
 }  // namespace
 
 std::unique_ptr<InferencePlan> compile_inference(const Model& model) {
-  if (const auto* f = dynamic_cast<const Fcnn*>(&model)) return make_fcnn_plan(*f);
-  if (const auto* t = dynamic_cast<const HandTransformer*>(&model)) return make_transformer_plan(*t);
-  return std::make_unique<GenericPlan>(model);
+  PlanBuilder b(model.input_size());
+  const PlanValue y = model.lower_plan(b, b.input());
+  if (!y.defined()) return std::make_unique<GenericPlan>(model);
+  if (y.rows() != 1 || y.cols() != model.output_size()) {
+    throw std::logic_error("compile_inference: " + model.kind() + "'s lowering gives [" +
+                           std::to_string(y.rows()) + "," + std::to_string(y.cols()) +
+                           "], its outputs are [1," + std::to_string(model.output_size()) + "]");
+  }
+  return b.finish(y);
 }
 
 std::unique_ptr<InferencePlan> compile_generic_inference(const Model& model) {

@@ -15,6 +15,8 @@ OnnxValue Model::lower_onnx(const OnnxValue&) const {
   throw ConfigError("model kind '" + kind() + "' has no ONNX lowering; it cannot be exported");
 }
 
+PlanValue Model::lower_plan(PlanBuilder&, const PlanValue&) const { return {}; }
+
 namespace {
 std::string with_commas(double v) {
   const std::string digits = std::to_string(static_cast<unsigned long long>(v));

@@ -86,6 +86,14 @@ HandTransformer::Head::Head(Index d_model, Index hidden, Index out, Rng& rng)
   register_module("mlp.2", fc2);
 }
 
+PlanValue HandTransformer::Embed::lower_plan(PlanBuilder& b, const PlanValue& x) const {
+  return norm.lower_plan(b, fc2.lower_plan(b, fc1.lower_plan(b, x, {.act = PlanAct::gelu})));
+}
+
+PlanValue HandTransformer::Head::lower_plan(PlanBuilder& b, const PlanValue& x) const {
+  return fc2.lower_plan(b, fc1.lower_plan(b, x, {.act = PlanAct::gelu}));
+}
+
 namespace {
 void check_io(const TransformerOptions& o, const ModelIo& io) {
   if (io.frame_inputs <= 0 || io.context <= 0) {
@@ -210,6 +218,18 @@ OnnxValue HandTransformer::lower_onnx(const OnnxValue& windows) const {
     y = synergy_->lower_onnx(y);
   }
   return y;
+}
+
+PlanValue HandTransformer::lower_plan(PlanBuilder& b, const PlanValue& x) const {
+  PlanValue h = b.add_rows(embed_->lower_plan(b, x.reshape(io_.context, io_.frame_inputs)), positions_);
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    h = layers_[i]->lower_plan(b, h, i + 1 == layers_.size() ? 1 : h.rows());
+  }
+  h = h.last_rows(1);
+  std::vector<PlanValue> outs;
+  for (const auto& head : heads_) outs.push_back(head->lower_plan(b, h));
+  const PlanValue y = b.concat_cols(outs);
+  return synergy_ ? synergy_->lower_plan(b, y) : y;
 }
 
 }  // namespace handretarget

@@ -88,4 +88,18 @@ OnnxValue MultiheadAttention::lower_onnx(const OnnxValue& x, Index seq) const {
   return out_proj_.lower_onnx(o);
 }
 
+PlanValue MultiheadAttention::lower_plan(PlanBuilder& b, const PlanValue& x, Index queries,
+                                         const PlanDense& out) const {
+  if (x.rows() == 1) {
+    const Matrix& wo = out_proj_.weight().value();
+    const Matrix w = wo * wv_.value();
+    const Matrix bias = bv_.value() * wo.transpose() + out_proj_.bias().value();
+    return b.dense(x, w, bias, out);
+  }
+  const PlanValue k = b.dense(x, wk_.value(), bk_.value());
+  const PlanValue v = b.dense(x, wv_.value(), bv_.value());
+  const PlanValue q = b.dense(x.last_rows(queries), wq_.value(), bq_.value());
+  return out_proj_.lower_plan(b, b.attention(q, k, v, options_.heads), out);
+}
+
 }  // namespace handretarget

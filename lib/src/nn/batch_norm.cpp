@@ -35,4 +35,15 @@ OnnxValue BatchNorm1d::lower_onnx(const OnnxValue& x) const {
          g.add_floats("shift", {options_.features}, std::move(t));
 }
 
+PlanValue BatchNorm1d::lower_plan(PlanBuilder& b, const PlanValue& x) const {
+  // Eigen's rsqrt here (not lower_onnx's 1 / sqrt): the hand-written FCNN plan computed it so,
+  // and the lowered plan keeps its bits.
+  const Eigen::ArrayXf rstd = (running_var_.row(0).transpose().array() + options_.eps).rsqrt();
+  Eigen::VectorXf s = (weight_.value().row(0).transpose().array() * rstd).matrix();
+  Eigen::VectorXf t =
+      (bias_.value().row(0).transpose().array() - running_mean_.row(0).transpose().array() * s.array())
+          .matrix();
+  return b.affine(x, std::move(s), std::move(t));
+}
+
 }  // namespace handretarget

@@ -32,4 +32,8 @@ OnnxValue LayerNorm::lower_onnx(const OnnxValue& x) const {
   return d / (var + options_.eps).sqrt() * gamma + beta;
 }
 
+PlanValue LayerNorm::lower_plan(PlanBuilder& b, const PlanValue& x) const {
+  return b.layer_norm(x, weight_.value(), bias_.value(), options_.eps);
+}
+
 }  // namespace handretarget

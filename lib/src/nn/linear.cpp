@@ -31,4 +31,8 @@ OnnxValue Linear::lower_onnx(const OnnxValue& x) const {
                          : y;
 }
 
+PlanValue Linear::lower_plan(PlanBuilder& b, const PlanValue& x, const PlanDense& options) const {
+  return b.dense(x, weight_.value(), bias_.defined() ? bias_.value() : Matrix(), options);
+}
+
 }  // namespace handretarget

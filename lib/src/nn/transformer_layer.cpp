@@ -52,4 +52,11 @@ OnnxValue TransformerEncoderLayer::lower_onnx(const OnnxValue& x, Index seq) con
   return in("norm2", [&] { return norm2_.lower_onnx(h + f); });
 }
 
+PlanValue TransformerEncoderLayer::lower_plan(PlanBuilder& b, const PlanValue& x, Index rows) const {
+  // The dropouts are the identity in eval mode.
+  const PlanValue h = norm1_.lower_plan(b, self_attn_.lower_plan(b, x, rows, {.residual = x.last_rows(rows)}));
+  const PlanValue f = linear1_.lower_plan(b, h, {.act = PlanAct::gelu});
+  return norm2_.lower_plan(b, linear2_.lower_plan(b, f, {.residual = h}));
+}
+
 }  // namespace handretarget

@@ -38,8 +38,11 @@ class Fcnn : public Model {
   // Flatten [N, T, 4] to [N, 4T] (frame t in columns 4t..4t+3, as forward's input), then per
   // block Linear, LeakyRelu, BatchNorm (eval affine) or Dropout (identity), then the output layer.
   OnnxValue lower_onnx(const OnnxValue& windows) const override;
+  // The same blocks as plan steps: each Linear a dense step with its LeakyReLU fused, each
+  // BatchNorm folded into the next one, dropout nothing.
+  PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const override;
 
-  // Read access for the allocation-free inference path.
+  // Read access to the layers.
   struct Block {
     std::unique_ptr<Linear> linear;
     std::unique_ptr<BatchNorm1d> norm;  // set when between == "batchnorm"

@@ -36,6 +36,10 @@ class Model : public Module {
   // first) -> [N, output_size()]. The default throws ConfigError naming kind(): an architecture
   // exports once it lowers itself.
   virtual OnnxValue lower_onnx(const OnnxValue& windows) const;
+  // The eval-mode forward as inference-plan steps (core/inference_plan.h): x is one sample,
+  // [1, input_size()] -> [1, output_size()]. The default returns an undefined value: the
+  // architecture has no lowering and compile_inference gives it the generic plan.
+  virtual PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const;
 };
 
 // Size limits of every architecture's options (docs/reliability.md lists them): a layer at most

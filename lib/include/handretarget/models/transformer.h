@@ -64,16 +64,24 @@ class HandTransformer : public Model {
   // [N, T, 4] -> [N, outputs]: the same steps on [N, T, D] values (MatMul broadcasts over N and
   // T); the newest frame is taken with Gather(axis 1, T-1) before the heads.
   OnnxValue lower_onnx(const OnnxValue& windows) const override;
+  // [1, 4T] -> [1, outputs] as plan steps: the frames as [T, 4] rows; the last encoder layer
+  // computes only the newest row (nothing else reaches the heads); at T = 1 each attention is
+  // one dense layer (nn/attention.h).
+  PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const override;
 
-  // Read access for a specialised inference path.
+  // Read access to the layers.
   struct Embed : Module {
     Embed(const TransformerOptions& o, Index in, Rng& rng);
+    // x:[T, in] -> [T, D]
+    PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const;
     Linear fc1;  // "0"
     Linear fc2;  // "2"
     LayerNorm norm;  // "3"
   };
   struct Head : Module {
     Head(Index d_model, Index hidden, Index out, Rng& rng);
+    // x:[1, D] -> [1, out]
+    PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const;
     Linear fc1;  // "mlp.0"
     Linear fc2;  // "mlp.2"
   };

@@ -33,6 +33,11 @@ class MultiheadAttention : public Module {
   // exactly 1, as in forward); otherwise per head softmax(q k^T / sqrt(D/heads)) v with
   // Reshape [0, seq, heads, D/heads] and Transpose to [N, heads, seq, D/heads].
   OnnxValue lower_onnx(const OnnxValue& x, Index seq) const;
+  // x:[m, D], one sample's m frames -> [queries, D]: the output for x's last `queries` rows
+  // attending over all m, eval mode, with out's residual (and activation) fused into out_proj.
+  // m = 1: out_proj(V x) folded into one dense layer W = Wo Wv, b = Wo bv + bo (softmax over one
+  // key is 1, so Q and K cannot change anything).
+  PlanValue lower_plan(PlanBuilder& b, const PlanValue& x, Index queries, const PlanDense& out = {}) const;
 
   const Tensor& wq() const { return wq_; }
   const Tensor& wk() const { return wk_; }

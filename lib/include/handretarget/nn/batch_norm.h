@@ -20,6 +20,9 @@ class BatchNorm1d : public Module {
   // t = bias - running_mean * s (two constants, Mul and Add; the inference plan folds the same
   // affine into the next layer).
   OnnxValue lower_onnx(const OnnxValue& x) const;
+  // Eval mode only: the same affine, pending on the value, so that the next dense layer folds it
+  // into its weights (W diag(s), W t + b) and no step runs for it.
+  PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const;
   const Matrix& running_mean() const { return running_mean_; }  // [1,features]
   const Matrix& running_var() const { return running_var_; }    // [1,features]
   const Tensor& weight() const { return weight_; }

@@ -18,6 +18,7 @@ class Dropout : public Module {
   Tensor forward(const Tensor& x);
   // Eval mode: the identity, no node.
   OnnxValue lower_onnx(const OnnxValue& x) const { return x; }
+  PlanValue lower_plan(PlanBuilder&, const PlanValue& x) const { return x; }
   float p() const { return options_.p; }
   Rng& rng() { return rng_; }
 

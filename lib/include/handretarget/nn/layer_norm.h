@@ -20,6 +20,8 @@ class LayerNorm : public Module {
   // x:[..., features] -> the same formula from ReduceMean, Sub, Mul, Sqrt, Div, Add (ONNX's
   // LayerNormalization operator is opset 17 and Sentis-era runtimes may lack it).
   OnnxValue lower_onnx(const OnnxValue& x) const;
+  // x:[n, features] -> the same formula per row, in place (x is consumed).
+  PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const;
   const Tensor& weight() const { return weight_; }
   const Tensor& bias() const { return bias_; }
   const LayerNormOptions& options() const { return options_; }

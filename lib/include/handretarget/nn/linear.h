@@ -20,6 +20,8 @@ class Linear : public Module {
   Tensor forward(const Tensor& x) const;
   // x:[..., in] -> [..., out]: MatMul by W^T (an [in,out] initializer), Add b.
   OnnxValue lower_onnx(const OnnxValue& x) const;
+  // x:[n, in] -> [n, out]: one dense step, with the activation and residual of options fused.
+  PlanValue lower_plan(PlanBuilder& b, const PlanValue& x, const PlanDense& options = {}) const;
   const Tensor& weight() const { return weight_; }
   const Tensor& bias() const { return bias_; }
   const LinearOptions& options() const { return options_; }

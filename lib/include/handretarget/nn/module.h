@@ -5,14 +5,17 @@
 // such as "encoder.layers.0.attn.wq". Children are owned by the parent as members; the registry
 // holds non-owning pointers, so modules are neither copyable nor movable.
 //
-// Lowering: beside its forward, a module offers lower_onnx(x), its eval-mode computation as ONNX
-// nodes (core/onnx_graph.h): x is the OnnxValue of its input, the result that of its output.
+// Lowering: beside its forward, a module offers its eval-mode computation twice more, from the
+// same parameters: lower_onnx(x) as ONNX nodes (core/onnx_graph.h) and lower_plan(b, x) as steps
+// of an inference plan (core/inference_plan.h); x is the value of its input, the result that of
+// its output.
 #pragma once
 
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "handretarget/core/inference_plan.h"
 #include "handretarget/core/onnx_graph.h"
 #include "handretarget/core/tensor.h"
 

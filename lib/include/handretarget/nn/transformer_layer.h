@@ -35,6 +35,9 @@ class TransformerEncoderLayer : public Module {
   Tensor forward(const Tensor& x, Index batch, Index seq);
   // x:[N, seq, D] -> [N, seq, D], eval mode (dropout is the identity).
   OnnxValue lower_onnx(const OnnxValue& x, Index seq) const;
+  // x:[m, D], one sample's m frames -> [rows, D]: the layer's output for x's last rows rows
+  // (keys and values from all m), eval mode. The residual adds ride in out_proj and linear2.
+  PlanValue lower_plan(PlanBuilder& b, const PlanValue& x, Index rows) const;
 
   const MultiheadAttention& self_attn() const { return self_attn_; }
   const Linear& linear1() const { return linear1_; }

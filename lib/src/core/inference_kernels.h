@@ -1,4 +1,4 @@
-// Building blocks of the inference plans (private to lib/src/models): GELU and LayerNorm in
+// Building blocks of the inference plans (private to lib/src/core): GELU and LayerNorm in
 // place (the dense layers, with LeakyReLU and GELU fused, are in inference_matvec.h; the kernel
 // tests use gelu_inplace as the graph's formula). Nothing here allocates.
 //

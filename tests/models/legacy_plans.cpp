@@ -1,24 +1,93 @@
-// The Transformer's inference plan for one window of T frames.
-//
-// Exact shortcuts (the same function, fewer operations):
-// - T = 1: softmax over a single key is 1, so attention returns V and the query and key
-//   projections cannot change anything; out_proj(V x) folds into one dense layer
-//   W = Wo Wv, b = Wo bv + bo.
-// - T > 1: only the newest frame's output reaches the heads, so the last encoder layer computes
-//   its query, attention, feed-forward and norms for that row alone (keys and values for all).
-// Every buffer lives in the workspace, sized for T at construction. Dense layers are packed
-// matrix-vector products (inference_matvec.h) that add the bias and the residual of the post-norm
-// sublayers before the store.
+// The FCNN and Transformer inference plans as they were written by hand before the layers
+// lowered themselves (lib/src/models/inference_fcnn.cpp and inference_transformer.cpp at
+// fc38258), kept verbatim apart from names so that tests/models/plan_lowering_test.cpp can check
+// that the lowered plans compute the same bits. Test-only; delete together with that test case
+// once nobody needs the comparison.
+#include "legacy_plans.h"
+
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
-#include "inference_kernels.h"
-#include "inference_matvec.h"
-#include "inference_plans.h"
+#include "core/inference_kernels.h"
+#include "core/inference_matvec.h"
 
-namespace handretarget {
+namespace handretarget::legacy {
 
 namespace {
+
+using inference::PackedDense;
+class FcnnPlan : public InferencePlan {
+ public:
+  explicit FcnnPlan(const Fcnn& m) : in_(m.input_size()), slope_(m.options().leaky_slope) {
+    // Eval BatchNorm after block i's activation is a per-feature affine a*s + t, with
+    // s = gamma / sqrt(var + eps) and t = beta - mean * s. The next layer sees it as
+    // W (a*s + t) + b = (W diag(s)) a + (W t + b), so it folds into that layer's weights.
+    Eigen::VectorXf s, t;  // pending affine from the previous block (empty: none)
+    auto fold = [&](const Linear& lin) {
+      Matrix w = lin.weight().value();
+      Eigen::VectorXf b = lin.bias().defined() ? Eigen::VectorXf(lin.bias().value().transpose())
+                                               : Eigen::VectorXf::Zero(w.rows());
+      if (s.size() != 0) {
+        b.noalias() += w * t;
+        w = w * s.asDiagonal();
+        s.resize(0);
+        t.resize(0);
+      }
+      return PackedDense(w, b.data());
+    };
+    for (const Fcnn::Block& b : m.blocks()) {
+      layers_.push_back(fold(*b.linear));
+      if (b.norm) {
+        const BatchNorm1d& bn = *b.norm;
+        const Eigen::ArrayXf rstd =
+            (bn.running_var().row(0).transpose().array() + bn.options().eps).rsqrt();
+        s = (bn.weight().value().row(0).transpose().array() * rstd).matrix();
+        t = (bn.bias().value().row(0).transpose().array() -
+             bn.running_mean().row(0).transpose().array() * s.array())
+                .matrix();
+      }
+      width_ = std::max(width_, layers_.back().out);
+    }
+    layers_.push_back(fold(m.output_layer()));
+    out_ = layers_.back().out;
+    width_ = std::max(width_, out_);
+    std::vector<PackedDense*> order;
+    for (PackedDense& l : layers_) order.push_back(&l);
+    arena_.pack(order);
+  }
+
+  Index input_size() const override { return in_; }
+  Index output_size() const override { return out_; }
+
+  struct Buffers : Workspace {
+    explicit Buffers(Index n) : a(n), b(n) {}
+    Eigen::VectorXf a, b;
+  };
+  std::unique_ptr<Workspace> make_workspace() const override {
+    return std::make_unique<Buffers>(width_);
+  }
+
+  void run(const float* x, float* y, Workspace& ws) const override {
+    auto& buf = static_cast<Buffers&>(ws);
+    const float* cur = x;
+    float* next = buf.a.data();
+    float* spare = buf.b.data();
+    const std::size_t hidden = layers_.size() - 1;
+    for (std::size_t i = 0; i < hidden; ++i) {
+      inference::dense(layers_[i], cur, next, nullptr, inference::Act::leaky_relu, slope_);
+      cur = next;
+      std::swap(next, spare);
+    }
+    inference::dense(layers_.back(), cur, y);
+  }
+
+ private:
+  Index in_ = 0, out_ = 0, width_ = 0;
+  float slope_ = 0.01f;
+  std::vector<PackedDense> layers_;  // weights in arena_
+  inference::PackedArena arena_;
+};
 
 using inference::Act;
 using inference::dense;
@@ -217,8 +286,12 @@ class TransformerPlan : public InferencePlan {
 
 }  // namespace
 
+std::unique_ptr<InferencePlan> make_fcnn_plan(const Fcnn& model) {
+  return std::make_unique<FcnnPlan>(model);
+}
+
 std::unique_ptr<InferencePlan> make_transformer_plan(const HandTransformer& model) {
   return std::make_unique<TransformerPlan>(model);
 }
 
-}  // namespace handretarget
+}  // namespace handretarget::legacy

@@ -1,5 +1,5 @@
-// Packed dense layers for single-sample inference (private to lib/src/models; the tests include
-// it to check every kernel against a plain reference).
+// Packed dense layers for single-sample inference: the dense steps of core/inference_plan.h
+// (private to lib/src; the tests include it to check every kernel against a plain reference).
 //
 // Why not Eigen's GEMV: at one sample a plan is a chain of matrix-vector products whose weights
 // (~0.7 MB for the FCNN) sit in L2, so the time is the rate at which the weights stream in.
