@@ -326,11 +326,7 @@ PlanValue PlanBuilder::layer_norm(const PlanValue& x, const Matrix& gamma, const
                      " weights and " + std::to_string(beta.size()) + " biases");
   }
   const PlanValue v = m.writable(x, "layer_norm");
-  Step s;
-  s.kind = Step::Kind::layer_norm;
-  s.x = Impl::ref(v);
-  s.rows = v.rows_;
-  s.cols = v.cols_;
+  Step s = Impl::rowwise(Step::Kind::layer_norm, v, v);  // in place
   s.eps = eps;
   s.index = static_cast<int>(m.consts.size());
   m.consts.emplace_back(Eigen::Map<const Eigen::VectorXf>(gamma.data(), gamma.size()));
@@ -346,11 +342,7 @@ PlanValue PlanBuilder::add_rows(const PlanValue& x, const Matrix& table) {
                      std::to_string(table.rows()) + "," + std::to_string(table.cols()) + "]");
   }
   const PlanValue v = m.writable(x, "add_rows");
-  Step s;
-  s.kind = Step::Kind::add_rows;
-  s.x = Impl::ref(v);
-  s.rows = v.rows_;
-  s.cols = v.cols_;
+  Step s = Impl::rowwise(Step::Kind::add_rows, v, v);  // in place
   s.index = static_cast<int>(m.consts.size());
   m.consts.emplace_back(Eigen::Map<const Eigen::VectorXf>(table.data(), table.size()));
   m.steps.push_back(s);
