@@ -1,15 +1,16 @@
 // One training epoch on 10,000 rows at batch 64 (issue 6's training rows): the published FCNN and
 // the published Transformer (context 1 and 4) on the 3-finger euler-sincos targets (40 outputs).
 //
-// The loop is the trainer's inner loop (lib/src/train/trainer.cpp): shuffle, gather a batch,
-// forward, weighted MSE (sin columns weighted 2), backward, Adam step. Data are random (speed does
-// not depend on values), so no recording is needed. Arg "threads" is training.threads.
+// The loop is the trainer's inner loop (lib/src/train/epoch_loop.cpp): shuffle, gather a batch,
+// forward, weighted MSE (sin columns weighted 2) and backward as one data-parallel step, Adam
+// step. Data are random (speed does not depend on values), so no recording is needed. Arg "threads" is training.threads.
 #include <memory>
 #include <numeric>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "handretarget/core/data_parallel.h"
 #include "handretarget/core/ops/reduce.h"
 #include "handretarget/core/parallel.h"
 #include "handretarget/core/random.h"
@@ -63,6 +64,11 @@ void run_epochs(benchmark::State& state, const nlohmann::json& arch, int context
   std::vector<hr::Index> order(static_cast<std::size_t>(kRows));
   std::iota(order.begin(), order.end(), hr::Index{0});
   hr::Matrix xb, yb;
+  // As the epoch loop: data-parallel over the threads (core/data_parallel.h).
+  hr::DataParallelStep step;
+  const hr::DataParallelStep::ShardLoss loss = [&](const hr::Tensor& x, const hr::Tensor& y) {
+    return hr::weighted_mse(s.model->forward(x), y, s.w);
+  };
   s.model->train();
   double loss_sum = 0.0;
   for (auto _ : state) {
@@ -79,9 +85,7 @@ void run_epochs(benchmark::State& state, const nlohmann::json& arch, int context
         yb.row(i) = s.y.row(order[static_cast<std::size_t>(at + i)]);
       }
       adam.zero_grad();
-      hr::Tensor loss = hr::weighted_mse(s.model->forward(hr::Tensor(xb)), hr::Tensor(yb), s.w);
-      loss_sum += loss.item();
-      loss.backward();
+      loss_sum += step.run(xb, yb, loss);
       adam.step();
     }
   }

@@ -8,6 +8,8 @@ target_sources(handretarget_tests PRIVATE
 )
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/geometry_ops_test.cpp)
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/parallel_test.cpp)
+# The data-parallel training step: shards against the whole batch (BatchNorm, dropout), run_team
+target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/data_parallel_test.cpp)
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cpu_dispatch_test.cpp)
 # BatchNorm, LayerNorm, dropout and GELU kernels of every CPU variant against double references
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cpu_norm_kernels_test.cpp)

@@ -32,7 +32,7 @@ ScopedThreads::ScopedThreads(int threads) : previous_(t_scope) {
   // Select the CPU variant here, on the caller: a HANDRETARGET_CPU error then surfaces as an
   // exception of the code that opened the scope, not inside a worker's part.
   cpu::active();
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { worker(); });
+  for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { worker(i); });
   t_scope = this;
 }
 
@@ -47,27 +47,36 @@ ScopedThreads::~ScopedThreads() {
   for (auto& w : workers_) w.join();
 }
 
-void ScopedThreads::run_parts(void (*fn)(void*, int), void* ctx) {
+void ScopedThreads::run_parts(void (*fn)(void*, int), void* ctx, bool team) {
   if (workers_.empty()) {
     fn(ctx, 0);
     return;
   }
   // Publish the call, then open it: done_ is reset before next_, so a worker still leaving the
   // previous call (whose parts were all claimed and finished) can only claim parts of this one,
-  // and it reads fn_/ctx_ after its claim (acquire on next_).
+  // and it reads fn_/ctx_ after its claim (acquire on next_). A team call opens no part to
+  // claim (next_ = parts): each worker runs its own part once it sees the call's generation in
+  // team_generation_, and the call cannot end before every worker has, so none can miss it.
   {
     std::lock_guard<std::mutex> lock(mutex_);
     fn_ = fn;
     ctx_ = ctx;
     parts_.store(threads(), std::memory_order_relaxed);
-    done_.store(0, std::memory_order_relaxed);
-    next_.store(0, std::memory_order_release);
-    generation_.fetch_add(1, std::memory_order_release);
+    done_.store(team ? 1 : 0, std::memory_order_relaxed);  // a team's part 0 is the caller's
+    unsigned generation = generation_.load(std::memory_order_relaxed) + 1;
+    if (generation == 0) generation = 1;  // 0 in team_generation_ means "not a team call"
+    team_generation_.store(team ? generation : 0, std::memory_order_relaxed);
+    next_.store(team ? threads() : 0, std::memory_order_release);
+    generation_.store(generation, std::memory_order_release);
   }
   wake_.notify_all();
   // Parts run here with no scope, so an op they call runs inline instead of re-entering.
   t_scope = nullptr;
-  run_claimed();
+  if (team) {
+    fn(ctx, 0);
+  } else {
+    run_claimed();
+  }
   t_scope = this;
   // Every part is claimed; wait for the ones a worker is still running.
   const int parts = parts_.load(std::memory_order_relaxed);
@@ -89,7 +98,7 @@ void ScopedThreads::run_claimed() {
   }
 }
 
-void ScopedThreads::worker() {
+void ScopedThreads::worker(int index) {
   unsigned seen = 0;
   for (;;) {
     const auto spin_until = std::chrono::steady_clock::now() + kSpinFor;
@@ -103,7 +112,12 @@ void ScopedThreads::worker() {
     }
     seen = generation_.load(std::memory_order_acquire);
     if (stop_.load()) return;
-    run_claimed();
+    if (team_generation_.load(std::memory_order_relaxed) == seen) {
+      fn_(ctx_, index);
+      done_.fetch_add(1, std::memory_order_acq_rel);
+    } else {
+      run_claimed();
+    }
   }
 }
 

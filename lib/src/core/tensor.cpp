@@ -55,12 +55,15 @@ const Matrix& Tensor::grad() const {
 Matrix* Tensor::grad_for_write(bool* overwrite) const {
   detail::Node& n = *node_;
   if (!n.requires_grad) return nullptr;
-  *overwrite = n.grad_stale || n.grad.size() == 0;
-  if (n.grad.rows() != n.value.rows() || n.grad.cols() != n.value.cols()) {
-    n.grad.resize(n.value.rows(), n.value.cols());
+  Matrix* grad = &n.grad;
+  bool* stale = &n.grad_stale;
+  if (!n.backward) detail::redirect_leaf_grad(node_, &grad, &stale);
+  *overwrite = *stale || grad->size() == 0;
+  if (grad->rows() != n.value.rows() || grad->cols() != n.value.cols()) {
+    grad->resize(n.value.rows(), n.value.cols());
   }
-  n.grad_stale = false;
-  return &n.grad;
+  *stale = false;
+  return grad;
 }
 
 void Tensor::zero_grad() const {

@@ -6,6 +6,7 @@
 #include <numeric>
 #include <string>
 
+#include "handretarget/core/data_parallel.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/core/random.h"
 
@@ -33,6 +34,7 @@ EpochLoopResult run_epoch_loop(Module& module, Adam& adam, const Matrix& x, cons
   std::vector<Index> order(static_cast<std::size_t>(n));
   std::iota(order.begin(), order.end(), Index{0});
   Matrix xb, yb;
+  DataParallelStep step(options.row_mean_loss);
   double first_epoch_seconds = 0.0;
   const auto run_start = Clock::now();
   for (int epoch = 1; epoch <= options.epochs; ++epoch) {
@@ -51,13 +53,12 @@ EpochLoopResult run_epoch_loop(Module& module, Adam& adam, const Matrix& x, cons
         yb.row(i) = y.row(order[static_cast<std::size_t>(s + i)]);
       }
       adam.zero_grad();
-      Tensor l = loss(Tensor(xb), Tensor(yb));
-      const float lv = l.item();
+      if (options.prepare_inputs) options.prepare_inputs(xb);
+      const float lv = step.run(xb, yb, loss);
       if (!std::isfinite(lv)) {
         throw TrainingError("epoch " + std::to_string(epoch) + ", batch " + std::to_string(s / bs + 1) +
                             ": the training loss is " + std::to_string(lv) + "; try a lower lr");
       }
-      l.backward();
       adam.step();
       if (options.after_step) options.after_step();
       loss_sum += double(lv) * double(b);

@@ -168,7 +168,9 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
         *m.model, adam, x_train, y_train,
         [&](const Tensor& x, const Tensor& y) { return loss_fn(m.model->forward(x), y); },
         [&](double) { return val_loss(); },
-        {.epochs = o.epochs, .batch_size = c.batch_size, .min_batch = 2, .shuffle_seed = o.seed ^ 0x5deece66dULL},
+        // The training loss is a mean over rows (train/losses.h), so steps may run data-parallel.
+        {.epochs = o.epochs, .batch_size = c.batch_size, .min_batch = 2, .shuffle_seed = o.seed ^ 0x5deece66dULL,
+         .row_mean_loss = true},
         {&checkpoint, &plateau, &early_stop, &history, &progress});
   }
   report.epochs_run = loop.epochs_run;

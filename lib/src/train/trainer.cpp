@@ -315,17 +315,19 @@ TrainResult run_training(const TrainConfig& c, const std::vector<Recording>& tra
   if (ema) observers.push_back(&ema_restore.emplace(*ema));
   // training.augment: its own stream, so turning it on does not move the shuffle or the dropout.
   InputAugmenter augment(c.augment, kGloveInputs, c.seed ^ 0xa0c3e47ULL);
+  // Every loss the config can select is a mean over the batch's rows (weighted MSE, MSE and the
+  // geodesic losses average per-row terms; the synergy losses are MSEs of per-row projections or
+  // of the frozen encoder's per-row latents, and the range constraint a mean of per-row
+  // penalties; alpha, beta and gamma combine them linearly), so steps may run data-parallel.
   EpochLoopOptions loop_options{.epochs = c.epochs, .batch_size = c.batch_size, .min_batch = 2,
-                                .shuffle_seed = c.seed ^ 0x5deece66dULL};
+                                .shuffle_seed = c.seed ^ 0x5deece66dULL, .row_mean_loss = true};
   if (ema) loop_options.after_step = [&] { ema->update(); };
+  if (c.augment.enabled()) loop_options.prepare_inputs = [&](Matrix& x) { x = augment.apply(x); };
   EpochLoopResult loop;
   try {
     loop = run_epoch_loop(
         *m.model, adam, x_train, y_train,
-        [&](const Tensor& x, const Tensor& y) {
-          const Tensor in = c.augment.enabled() ? Tensor(augment.apply(x.value())) : x;
-          return synergy.loss(m.model->forward(in), y, std::cref(loss_fn));
-        },
+        [&](const Tensor& x, const Tensor& y) { return synergy.loss(m.model->forward(x), y, std::cref(loss_fn)); },
         [&](double) {
           if (ema) ema->apply();
           return batched_loss(m, x_sel, y_sel, loss_fn);

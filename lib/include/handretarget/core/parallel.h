@@ -31,7 +31,16 @@ class ScopedThreads {
   // Parts must not throw (a worker that throws ends the process).
   template <typename F>
   void run(F&& part) {
-    run_parts(&invoke<std::remove_reference_t<F>>, &part);
+    run_parts(&invoke<std::remove_reference_t<F>>, &part, false);
+  }
+
+  // Runs part(i) for i in [0, threads()) with part i on thread i (0 the caller, i the i-th
+  // worker), all at once: parts may wait for each other (a barrier), which claimed parts (run)
+  // must not, since the caller may run all of them in turn. Returns when all are done. Parts
+  // must not throw.
+  template <typename F>
+  void run_team(F&& part) {
+    run_parts(&invoke<std::remove_reference_t<F>>, &part, true);
   }
 
  private:
@@ -39,8 +48,8 @@ class ScopedThreads {
   static void invoke(void* f, int i) {
     (*static_cast<F*>(f))(i);
   }
-  void run_parts(void (*fn)(void*, int), void* ctx);
-  void worker();
+  void run_parts(void (*fn)(void*, int), void* ctx, bool team);
+  void worker(int index);
   // Claims and runs parts of the current call until none is left.
   void run_claimed();
 
@@ -54,6 +63,8 @@ class ScopedThreads {
   std::atomic<unsigned> generation_{0};
   std::atomic<int> next_{0};  // next unclaimed part of the current call
   std::atomic<int> done_{0};  // parts of the current call finished
+  // The generation of the current call when it is a team call (run_team), else 0.
+  std::atomic<unsigned> team_generation_{0};
   std::atomic<bool> stop_{false};
 };
 

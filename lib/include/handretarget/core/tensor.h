@@ -44,6 +44,11 @@ struct Node {
   Inputs inputs;
   BackwardFn backward;
 };
+
+// On a worker shard of a data-parallel step (core/data_parallel.h), points *grad and *stale at
+// the shard's own buffer for leaf n, so that shards never write a shared parameter's gradient;
+// leaves them alone on every other thread.
+void redirect_leaf_grad(const std::shared_ptr<Node>& n, Matrix** grad, bool** stale);
 }  // namespace detail
 
 class Tensor {
@@ -78,15 +83,18 @@ class Tensor {
   void accumulate_grad(const Eigen::MatrixBase<Derived>& g) const {
     detail::Node& n = *node_;
     if (!n.requires_grad) return;
-    if (n.grad.size() == 0) {
-      n.grad = g;
-    } else if (n.grad_stale) {
+    Matrix* grad = &n.grad;
+    bool* stale = &n.grad_stale;
+    if (!n.backward) detail::redirect_leaf_grad(node_, &grad, &stale);
+    if (grad->size() == 0) {
+      *grad = g;
+    } else if (*stale) {
       // g never refers to this node's own gradient (it comes from the op's output).
-      n.grad.noalias() = g;
+      grad->noalias() = g;
     } else {
-      n.grad.noalias() += g;
+      grad->noalias() += g;
     }
-    n.grad_stale = false;
+    *stale = false;
   }
 
   // For ops that write a gradient in parts (one block per thread): the gradient buffer, sized

@@ -51,6 +51,16 @@ struct EpochLoopOptions {
   std::uint64_t shuffle_seed = 0;  // the batch order's stream is Rng(shuffle_seed)
   // Called after every optimiser step (the weight average, train/weight_average.h); may be empty.
   std::function<void()> after_step = nullptr;
+  // Applied to each batch's inputs on the calling thread before the loss (training.augment); may
+  // be empty. Whatever draws random numbers per batch belongs here, not in the loss, which may
+  // run on several threads at once.
+  std::function<void(Matrix& x)> prepare_inputs = nullptr;
+  // Whether the loss is a mean over the batch's rows of a per-row term (every loss the trainer
+  // builds is). Then, under a ScopedThreads of more than one thread, each step is data-parallel
+  // (core/data_parallel.h: one shard of the batch per thread, whole-batch BatchNorm and dropout,
+  // the gradients added in shard order); otherwise a step runs whole, its ops split over the
+  // threads. The loss closure must then be safe to call on several threads at once.
+  bool row_mean_loss = false;
 };
 
 struct EpochLoopResult {

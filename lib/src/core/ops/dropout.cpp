@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/cpu/dispatch.h"
+#include "handretarget/core/data_parallel.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/core/parallel.h"
 
@@ -23,7 +24,18 @@ void dropout_mask(float* mask, Index n, float p, Rng& rng) {
   // started at one key drawn from rng, i.e. a pure function of (key, i). Unlike one sequential
   // stream it vectorises and splits over threads, and the mask does not depend on how it is
   // split. The test u < p on the top 24 bits, u = k * 2^-24, is k < ceil(p * 2^24) exactly.
-  const std::uint64_t key = rng.next_u64();
+  std::uint64_t key = detail::shard_rng_key(rng);
+  if (const detail::ShardInfo* shard = detail::current_shard()) {
+    // A shard's mask is its part of the whole batch's: the mask's entries per row times the
+    // shard's first row. Entry i's counter is key + (i + 1) * gamma (SplitMix64's increment, the
+    // kernel's constant), so starting at entry f is the same as adding f * gamma to the key.
+    if (shard->rows <= 0 || n % shard->rows != 0) {
+      throw ShapeError("dropout: a mask of " + std::to_string(n) + " entries on a shard of " +
+                       std::to_string(shard->rows) + " rows; it must be a whole number per row");
+    }
+    constexpr std::uint64_t kGamma = 0x9e3779b97f4a7c15ULL;
+    key += static_cast<std::uint64_t>(shard->first) * static_cast<std::uint64_t>(n / shard->rows) * kGamma;
+  }
   const float keep_scale = 1.0f / (1.0f - p);
   const auto threshold = static_cast<std::uint64_t>(std::ceil(p * 0x1.0p24f));
   std::uint32_t keep_bits;
