@@ -3,7 +3,8 @@
 //
 // The loop is the trainer's inner loop (lib/src/train/epoch_loop.cpp): shuffle, gather a batch,
 // forward, weighted MSE (sin columns weighted 2) and backward as one data-parallel step, Adam
-// step. Data are random (speed does not depend on values), so no recording is needed. Arg "threads" is training.threads.
+// step. Data are random (speed does not depend on values), so no recording is needed. Arg
+// "threads" is training.threads.
 #include <memory>
 #include <numeric>
 #include <vector>
