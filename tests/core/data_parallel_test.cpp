@@ -31,7 +31,7 @@ struct Net {
   Tensor w1, b1, gamma, beta, w2, b2;
   Matrix running_mean, running_var;
   Rng drop_rng{77};
-  explicit Net(bool with_dropout) : use_dropout(with_dropout) {
+  explicit Net(bool with_dropout, bool with_norm = true) : use_dropout(with_dropout), use_norm(with_norm) {
     Rng rng(5);
     w1 = Tensor(random_matrix(24, 6, rng, -0.5, 0.5), true);
     b1 = Tensor(random_matrix(1, 24, rng, -0.1, 0.1), true);
@@ -43,10 +43,11 @@ struct Net {
     running_var = Matrix::Ones(1, 24);
   }
   bool use_dropout;
+  bool use_norm;
   std::vector<Tensor> params() const { return {w1, b1, gamma, beta, w2, b2}; }
   Tensor loss(const Tensor& x, const Tensor& y) {
     Tensor h = linear_leaky_relu(x, w1, b1, 0.01f);
-    h = batch_norm(h, gamma, beta, running_mean, running_var, true, 0.1f, 1e-5f);
+    if (use_norm) h = batch_norm(h, gamma, beta, running_mean, running_var, true, 0.1f, 1e-5f);
     if (use_dropout) h = dropout(h, 0.3f, true, drop_rng);
     return mse(linear(h, w2, b2), y);
   }
@@ -158,6 +159,35 @@ TEST_CASE("data-parallel step: dropout masks do not depend on the sharding", "[c
     CAPTURE(threads);
     check_close(one_step(x, y, threads, true), whole, 1e-5);
   }
+}
+
+TEST_CASE("data-parallel step: steps without BatchNorm (claimed shards after the first) match the whole batch's",
+          "[core][data_parallel]") {
+  Rng rng(6);
+  const Matrix x = random_matrix(64, 6, rng, -2, 2);
+  const Matrix y = random_matrix(64, 3, rng, -1, 1);
+  // Three steps into the same gradients with one step object: the first runs as a team, the
+  // others as claimed parts; each draws its own masks.
+  const auto three_steps = [&](int threads) {
+    ScopedThreads scope(threads);
+    Net net(true, false);
+    DataParallelStep step;
+    StepResult r;
+    for (int s = 0; s < 3; ++s) {
+      r.loss = step.run(x, y, [&](const Tensor& xs, const Tensor& ys) { return net.loss(xs, ys); });
+    }
+    for (const Tensor& p : net.params()) r.grads.push_back(p.grad());
+    r.running_mean = net.running_mean;
+    r.running_var = net.running_var;
+    r.next_key = net.drop_rng.next_u64();
+    return r;
+  };
+  const StepResult whole = three_steps(1), two = three_steps(2);
+  check_close(two, whole, 1e-5);
+  CHECK(two.next_key == whole.next_key);
+  const StepResult again = three_steps(2);
+  CHECK(again.loss == two.loss);
+  for (std::size_t i = 0; i < again.grads.size(); ++i) CHECK(again.grads[i] == two.grads[i]);
 }
 
 TEST_CASE("data-parallel step: one thread or a small batch runs whole, bit-identical to a plain step",

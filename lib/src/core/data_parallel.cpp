@@ -4,6 +4,7 @@
 #include <atomic>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <utility>
@@ -93,6 +94,13 @@ thread_local Shard* t_shard = nullptr;
 
 struct detail::StepState {
   std::vector<Shard> shards;
+  // Whether the shards exchange anything (BatchNorm): then they must run at once, one per
+  // thread (run_team). Steps without exchanges run as claimed parts, so that a worker that has
+  // lost its core (a busy machine) delays nothing: the caller then runs the shards in turn.
+  // Learnt from the first step (run as a team), which has the graph every step has.
+  bool learnt = false;
+  bool exchanges = false;
+  bool team = true;  // how the current step runs
   Barrier barrier;
   std::atomic<bool> abort{false};
   // Keys drawn in this step: (generator, its k-th draw) -> key.
@@ -165,8 +173,7 @@ float DataParallelStep::run(const Matrix& x, const Matrix& y, const ShardLoss& l
     sh.info = {i, count, b, e - b, x.rows()};
     sh.state = &st;
     sh.loss = &loss;
-    // Shard 0 runs on the caller and writes the parameters' own gradients; the others collect
-    // theirs, added in below.
+    // Shard 0 writes the parameters' own gradients; the others collect theirs, added in below.
     sh.collects_grads = i > 0;
     for (auto& g : sh.grads) g->stale = true;
     sh.cursor = 0;
@@ -176,11 +183,21 @@ float DataParallelStep::run(const Matrix& x, const Matrix& y, const ShardLoss& l
     sh.error = nullptr;
     sh.aborted = false;
   }
-  detail::current_scope()->run_team([&](int i) {
+  st.team = !st.learnt || st.exchanges;
+  auto part = [&](int i) {
     if (i < count) run_shard(st, st.shards[static_cast<std::size_t>(i)], x, y);
-  });
+  };
+  if (st.team) {
+    detail::current_scope()->run_team(part);
+  } else {
+    detail::current_scope()->run(part);
+  }
   for (Shard& sh : st.shards) {
     if (sh.error) std::rethrow_exception(sh.error);
+  }
+  if (!st.learnt) {
+    st.learnt = true;
+    for (const Shard& sh : st.shards) st.exchanges = st.exchanges || sh.gathers > 0;
   }
   // The worker shards' gradients, added in shard order (deterministic for a thread count).
   for (Shard& sh : st.shards) {
@@ -255,6 +272,12 @@ const float* const* shard_all_gather(const float* mine, long n) {
   Shard* sh = t_shard;
   if (sh == nullptr) throw ShapeError("shard_all_gather: called outside a data-parallel shard");
   detail::StepState& st = *sh->state;
+  if (!st.team) {
+    // A graph whose first step exchanged nothing did now: its shards may be running in turn on
+    // one thread, where waiting for the other would never end.
+    throw std::logic_error("shard_all_gather: a step exchanged between shards but its first step did not; "
+                           "a DataParallelStep serves one model (make a new one for another)");
+  }
   auto& set = st.gather[sh->gathers++ % 2];
   set[static_cast<std::size_t>(sh->info.index)].assign(mine, mine + n);
   st.barrier.wait(st.abort);

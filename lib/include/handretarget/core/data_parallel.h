@@ -15,6 +15,9 @@
 //   - dropout masks (core/ops/dropout.cpp, also attention's): a module's generator is drawn once
 //     per step for all shards, and entry i of a shard's mask is entry (first row's entry + i) of
 //     the whole batch's, so the masks do not depend on the sharding.
+// Shards that exchange statistics (BatchNorm) run at once, one per thread, and wait for each
+// other; without exchanges (learnt from the first step: a DataParallelStep serves one model) they
+// run as claimed parts, so a worker that has lost its core delays nothing on a busy machine.
 // One thread, or a batch too small to cut, runs the step whole on the caller, exactly as before
 // (bit-identical). With more shards the values differ from the whole batch's by float rounding
 // only (the column sums and the products add the rows in another order).
