@@ -207,7 +207,15 @@ TEST_CASE("data-parallel step: one thread or a small batch runs whole, bit-ident
     DataParallelStep step;
     CHECK(step.shards_for(64) == 2);
     CHECK(step.shards_for(2 * DataParallelStep::kMinShardRows - 1) == 1);
-    CHECK(DataParallelStep(false).shards_for(64) == 1);
+    CHECK(DataParallelStep(DataParallelStep::Mode::kWhole).shards_for(64) == 1);
+    // kAuto: a model whose shards exchange (BatchNorm) runs whole after its first step.
+    Net net(false);
+    CHECK(step.shards_for(64) == 2);
+    step.run(x, y, [&](const Tensor& xs, const Tensor& ys) { return net.loss(xs, ys); });
+    CHECK(step.shards_for(64) == 1);
+    DataParallelStep always(DataParallelStep::Mode::kAlways);
+    always.run(x, y, [&](const Tensor& xs, const Tensor& ys) { return net.loss(xs, ys); });
+    CHECK(always.shards_for(64) == 2);
   }
 }
 

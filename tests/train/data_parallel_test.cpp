@@ -43,7 +43,9 @@ Run train_steps(const nlohmann::json& arch, int threads, int steps) {
   for (Index i = 0; i < y.size(); ++i) y.data()[i] = static_cast<float>(rng.normal()) * 0.5f;
   const RowVector wts = RowVector::Ones(io.outputs);
   Adam adam(model->parameters(), AdamOptions{1e-3f, 0.9f, 0.999f, 1e-8f, 1e-5f});
-  DataParallelStep step;
+  // kAlways: every step sharded (kAuto, the epoch loop's, runs the FCNN's BatchNorm whole after
+  // the first step).
+  DataParallelStep step(DataParallelStep::Mode::kAlways);
   const DataParallelStep::ShardLoss loss = [&](const Tensor& xs, const Tensor& ys) {
     return weighted_mse(model->forward(xs), ys, wts);
   };

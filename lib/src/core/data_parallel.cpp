@@ -116,12 +116,12 @@ struct detail::StepState {
   std::vector<std::vector<float>> gather[2];
 };
 
-DataParallelStep::DataParallelStep(bool sharded)
-    : sharded_(sharded), state_(std::make_unique<detail::StepState>()) {}
+DataParallelStep::DataParallelStep(Mode mode) : mode_(mode), state_(std::make_unique<detail::StepState>()) {}
 DataParallelStep::~DataParallelStep() = default;
 
 int DataParallelStep::shards_for(Index rows) const {
-  if (!sharded_) return 1;
+  if (mode_ == Mode::kWhole) return 1;
+  if (mode_ == Mode::kAuto && state_->learnt && state_->exchanges) return 1;
   const int threads = current_threads();
   return static_cast<int>(std::max<Index>(1, std::min<Index>(threads, rows / kMinShardRows)));
 }

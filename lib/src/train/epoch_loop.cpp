@@ -34,7 +34,7 @@ EpochLoopResult run_epoch_loop(Module& module, Adam& adam, const Matrix& x, cons
   std::vector<Index> order(static_cast<std::size_t>(n));
   std::iota(order.begin(), order.end(), Index{0});
   Matrix xb, yb;
-  DataParallelStep step(options.row_mean_loss);
+  DataParallelStep step(options.row_mean_loss ? DataParallelStep::Mode::kAuto : DataParallelStep::Mode::kWhole);
   double first_epoch_seconds = 0.0;
   const auto run_start = Clock::now();
   for (int epoch = 1; epoch <= options.epochs; ++epoch) {

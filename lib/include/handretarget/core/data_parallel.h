@@ -18,6 +18,7 @@
 // Shards that exchange statistics (BatchNorm) run at once, one per thread, and wait for each
 // other; without exchanges (learnt from the first step: a DataParallelStep serves one model) they
 // run as claimed parts, so a worker that has lost its core delays nothing on a busy machine.
+// Mode::kAuto (the default) runs a model with exchanges whole after its first step.
 // One thread, or a batch too small to cut, runs the step whole on the caller, exactly as before
 // (bit-identical). With more shards the values differ from the whole batch's by float rounding
 // only (the column sums and the products add the rows in another order).
@@ -38,8 +39,15 @@ struct StepState;
 
 class DataParallelStep {
  public:
-  // sharded = false: every step runs whole (for a loss that is not a mean over rows).
-  explicit DataParallelStep(bool sharded = true);
+  enum class Mode {
+    kWhole,   // every step runs whole (a loss that is not a mean over rows)
+    // Shards without exchanges; a model whose shards exchange (BatchNorm) runs whole from its
+    // second step on: barrier-coupled shards measured slower than the whole step's claimed op
+    // parts on a busy machine (docs/performance.md, "Data-parallel steps").
+    kAuto,
+    kAlways,  // shards, exchanges or not
+  };
+  explicit DataParallelStep(Mode mode = Mode::kAuto);
   ~DataParallelStep();
   DataParallelStep(const DataParallelStep&) = delete;
   DataParallelStep& operator=(const DataParallelStep&) = delete;
@@ -54,14 +62,15 @@ class DataParallelStep {
   // value. An exception of any shard is rethrown here (the first shard's first).
   float run(const Matrix& x, const Matrix& y, const ShardLoss& loss);
 
-  // How many shards run() cuts a batch of `rows` rows into under the current scope.
+  // How many shards run() cuts a batch of `rows` rows into under the current scope (the next
+  // step's, as far as learnt).
   int shards_for(Index rows) const;
 
   // The fewest rows a shard gets: below that a shard's work is shorter than the exchanges cost.
   static constexpr Index kMinShardRows = 8;
 
  private:
-  bool sharded_;
+  Mode mode_;
   std::unique_ptr<detail::StepState> state_;
 };
 

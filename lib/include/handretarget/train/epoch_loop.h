@@ -56,10 +56,11 @@ struct EpochLoopOptions {
   // run on several threads at once.
   std::function<void(Matrix& x)> prepare_inputs = nullptr;
   // Whether the loss is a mean over the batch's rows of a per-row term (every loss the trainer
-  // builds is). Then, under a ScopedThreads of more than one thread, each step is data-parallel
-  // (core/data_parallel.h: one shard of the batch per thread, whole-batch BatchNorm and dropout,
-  // the gradients added in shard order); otherwise a step runs whole, its ops split over the
-  // threads. The loss closure must then be safe to call on several threads at once.
+  // builds is). Then, under a ScopedThreads of more than one thread, steps are data-parallel
+  // (core/data_parallel.h, Mode::kAuto: one shard of the batch per thread, whole-batch dropout,
+  // the gradients added in shard order; a model with BatchNorm runs whole after its first step);
+  // otherwise a step runs whole, its ops split over the threads. The loss closure must then be
+  // safe to call on several threads at once.
   bool row_mean_loss = false;
 };
 
