@@ -60,18 +60,33 @@ struct StepResult {
   std::uint64_t next_key = 0;  // the dropout generator's next draw after the step
 };
 
-// One step of a fresh Net on the batch under `threads` threads.
-StepResult one_step(const Matrix& x, const Matrix& y, int threads, bool with_dropout) {
+// `steps` steps of a fresh Net on the batch under `threads` threads, into the same gradients
+// and with one step object (its first step runs as a team, the others as it learnt).
+StepResult run_steps(const Matrix& x, const Matrix& y, int threads, bool with_dropout,
+                     bool with_norm = true, int steps = 1) {
   ScopedThreads scope(threads);
-  Net net(with_dropout);
+  Net net(with_dropout, with_norm);
   DataParallelStep step;
   StepResult r;
-  r.loss = step.run(x, y, [&](const Tensor& xs, const Tensor& ys) { return net.loss(xs, ys); });
+  for (int s = 0; s < steps; ++s) {
+    r.loss = step.run(x, y, [&](const Tensor& xs, const Tensor& ys) { return net.loss(xs, ys); });
+  }
   for (const Tensor& p : net.params()) r.grads.push_back(p.grad());
   r.running_mean = net.running_mean;
   r.running_var = net.running_var;
   r.next_key = net.drop_rng.next_u64();
   return r;
+}
+
+struct Batch {
+  Matrix x, y;
+};
+Batch random_batch(std::uint64_t seed) {
+  Rng rng(seed);
+  Batch b;
+  b.x = random_matrix(64, 6, rng, -2, 2);
+  b.y = random_matrix(64, 3, rng, -1, 1);
+  return b;
 }
 
 double max_abs(const Matrix& m) { return m.cwiseAbs().maxCoeff(); }
@@ -116,14 +131,12 @@ TEST_CASE("run_team runs part i on thread i, all parts at once", "[core][paralle
 }
 
 TEST_CASE("data-parallel step: BatchNorm over two shards equals the whole batch's", "[core][data_parallel]") {
-  Rng rng(3);
-  const Matrix x = random_matrix(64, 6, rng, -2, 2);
-  const Matrix y = random_matrix(64, 3, rng, -1, 1);
-  const StepResult whole = one_step(x, y, 1, false);
-  const StepResult sharded = one_step(x, y, 2, false);
+  const auto [x, y] = random_batch(3);
+  const StepResult whole = run_steps(x, y, 1, false);
+  const StepResult sharded = run_steps(x, y, 2, false);
   check_close(sharded, whole, 1e-5);
   // Run to run: bit-identical.
-  const StepResult again = one_step(x, y, 2, false);
+  const StepResult again = run_steps(x, y, 2, false);
   CHECK(again.loss == sharded.loss);
   for (std::size_t i = 0; i < again.grads.size(); ++i) CHECK(again.grads[i] == sharded.grads[i]);
 
@@ -147,41 +160,23 @@ TEST_CASE("data-parallel step: BatchNorm over two shards equals the whole batch'
 }
 
 TEST_CASE("data-parallel step: dropout masks do not depend on the sharding", "[core][data_parallel]") {
-  Rng rng(4);
-  const Matrix x = random_matrix(64, 6, rng, -2, 2);
-  const Matrix y = random_matrix(64, 3, rng, -1, 1);
-  const StepResult whole = one_step(x, y, 1, true);
-  const StepResult sharded = one_step(x, y, 2, true);
+  const auto [x, y] = random_batch(4);
+  const StepResult whole = run_steps(x, y, 1, true);
+  const StepResult sharded = run_steps(x, y, 2, true);
   check_close(sharded, whole, 1e-5);
   // The generator advanced once for the step, as for the whole batch.
   CHECK(sharded.next_key == whole.next_key);
   for (int threads : {3, 4}) {
     CAPTURE(threads);
-    check_close(one_step(x, y, threads, true), whole, 1e-5);
+    check_close(run_steps(x, y, threads, true), whole, 1e-5);
   }
 }
 
 TEST_CASE("data-parallel step: steps without BatchNorm (claimed shards after the first) match the whole batch's",
           "[core][data_parallel]") {
-  Rng rng(6);
-  const Matrix x = random_matrix(64, 6, rng, -2, 2);
-  const Matrix y = random_matrix(64, 3, rng, -1, 1);
-  // Three steps into the same gradients with one step object: the first runs as a team, the
-  // others as claimed parts; each draws its own masks.
-  const auto three_steps = [&](int threads) {
-    ScopedThreads scope(threads);
-    Net net(true, false);
-    DataParallelStep step;
-    StepResult r;
-    for (int s = 0; s < 3; ++s) {
-      r.loss = step.run(x, y, [&](const Tensor& xs, const Tensor& ys) { return net.loss(xs, ys); });
-    }
-    for (const Tensor& p : net.params()) r.grads.push_back(p.grad());
-    r.running_mean = net.running_mean;
-    r.running_var = net.running_var;
-    r.next_key = net.drop_rng.next_u64();
-    return r;
-  };
+  const auto [x, y] = random_batch(6);
+  // Three steps: the first runs as a team, the others as claimed parts; each draws its masks.
+  const auto three_steps = [&](int threads) { return run_steps(x, y, threads, true, false, 3); };
   const StepResult whole = three_steps(1), two = three_steps(2);
   check_close(two, whole, 1e-5);
   CHECK(two.next_key == whole.next_key);
@@ -192,13 +187,11 @@ TEST_CASE("data-parallel step: steps without BatchNorm (claimed shards after the
 
 TEST_CASE("data-parallel step: one thread or a small batch runs whole, bit-identical to a plain step",
           "[core][data_parallel]") {
-  Rng rng(8);
-  const Matrix x = random_matrix(64, 6, rng, -2, 2);
-  const Matrix y = random_matrix(64, 3, rng, -1, 1);
+  const auto [x, y] = random_batch(8);
   Net plain(true);
   Tensor l = plain.loss(Tensor(x), Tensor(y));
   l.backward();
-  const StepResult one = one_step(x, y, 1, true);
+  const StepResult one = run_steps(x, y, 1, true);
   CHECK(one.loss == l.item());
   const std::vector<Tensor> ps = plain.params();
   for (std::size_t i = 0; i < ps.size(); ++i) CHECK(one.grads[i] == ps[i].grad());
@@ -221,9 +214,7 @@ TEST_CASE("data-parallel step: one thread or a small batch runs whole, bit-ident
 
 TEST_CASE("data-parallel step: a shard's exception reaches the caller, and the team still works",
           "[core][data_parallel]") {
-  Rng rng(9);
-  const Matrix x = random_matrix(64, 6, rng, -2, 2);
-  const Matrix y = random_matrix(64, 3, rng, -1, 1);
+  const auto [x, y] = random_batch(9);
   ScopedThreads two(2);
   Net net(false);
   DataParallelStep step;

@@ -1,11 +1,14 @@
 // Whole training steps of both published models under every CPU variant this machine runs
 // (handretarget/core/cpu.h): each variant deterministic, all agreeing with baseline to float
-// rounding (FMA and a different summation order in the products change the last bits).
+// rounding (FMA and a different summation order in the products change the last bits); and
+// data-parallel steps on two threads (BatchNorm and dropout across shards) against whole steps.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <vector>
 
 #include "handretarget/core/cpu.h"
+#include "handretarget/core/data_parallel.h"
 #include "handretarget/core/parallel.h"
 #include "handretarget/core/ops/reduce.h"
 #include "handretarget/core/random.h"
@@ -18,12 +21,15 @@ using namespace handretarget;
 namespace {
 
 // Ten training steps (forward, weighted MSE, backward, Adam) of a model built from arch on fixed
-// random data; returns the losses and the final parameters.
+// random data, whole or data-parallel (core/data_parallel.h, every step sharded); returns the
+// losses, the first step's gradients and the final parameters and buffers.
 struct Run {
   std::vector<float> losses;
+  std::vector<Matrix> first_grads;
   std::vector<Matrix> params;
+  std::vector<Matrix> buffers;  // BatchNorm's running statistics
 };
-Run train_steps(const nlohmann::json& arch, int threads = 1) {
+Run train_steps(const nlohmann::json& arch, int threads = 1, bool data_parallel = false) {
   ScopedThreads scope(threads);
   const HandLayout layout = HandLayout::from_letters("TIM");
   const auto enc = make_encoding(layout, {{"name", "euler-sincos"}});
@@ -40,16 +46,70 @@ Run train_steps(const nlohmann::json& arch, int threads = 1) {
   const RowVector wts = RowVector::Ones(io.outputs);
   Adam adam(model->parameters(), AdamOptions{1e-3f, 0.9f, 0.999f, 1e-8f, 1e-5f});
   model->train();
+  // kAlways: every step sharded (the epoch loop's kAuto runs the FCNN's BatchNorm whole after
+  // its first step).
+  DataParallelStep sharded(DataParallelStep::Mode::kAlways);
+  const DataParallelStep::ShardLoss shard_loss = [&](const Tensor& xs, const Tensor& ys) {
+    return weighted_mse(model->forward(xs), ys, wts);
+  };
   Run r;
   for (int step = 0; step < 10; ++step) {
     adam.zero_grad();
-    Tensor loss = weighted_mse(model->forward(Tensor(x)), Tensor(y), wts);
-    r.losses.push_back(loss.item());
-    loss.backward();
+    if (data_parallel) {
+      r.losses.push_back(sharded.run(x, y, shard_loss));
+    } else {
+      Tensor loss = weighted_mse(model->forward(Tensor(x)), Tensor(y), wts);
+      r.losses.push_back(loss.item());
+      loss.backward();
+    }
+    if (step == 0) {
+      for (const Tensor& p : model->parameters()) r.first_grads.push_back(p.grad());
+    }
     adam.step();
   }
   for (const Tensor& p : model->parameters()) r.params.push_back(p.value());
+  for (auto& [name, m] : model->named_buffers()) r.buffers.push_back(*m);
   return r;
+}
+
+double max_abs(const Matrix& m) { return m.size() == 0 ? 0.0 : m.cwiseAbs().maxCoeff(); }
+
+// Data-parallel steps on two threads against whole steps on one, every variant.
+void check_sharded_matches_whole(const char* type) {
+  const nlohmann::json arch{{"type", type}};
+  for (cpu::Variant v : cpu::supported_variants()) {
+    cpu::ScopedVariant variant(v);
+    CAPTURE(type, cpu::name(v));
+    const Run one = train_steps(arch, 1), two = train_steps(arch, 2, true), again = train_steps(arch, 2, true);
+    // One step: the gradients of two shards are the whole batch's but for the order in which
+    // the rows' contributions are added (products over the batch, column sums): float rounding,
+    // a few ulp of the largest entry of each gradient.
+    REQUIRE(one.first_grads.size() == two.first_grads.size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < one.first_grads.size(); ++i) {
+      const double scale = max_abs(one.first_grads[i]);
+      if (scale == 0.0) {
+        CHECK(max_abs(two.first_grads[i]) == 0.0);
+        continue;
+      }
+      worst = std::max(worst, max_abs(two.first_grads[i] - one.first_grads[i]) / scale);
+    }
+    CHECK(worst <= 1e-4);
+    // Ten steps: the losses stay within 1e-3 (relative). Not the CPU variants' 1e-4 and no bound
+    // on the weights: the bias of the FCNN's first layer feeds BatchNorm, so its true gradient is
+    // ~0 and what is computed (~1e-8, against ~1e-2 for the other gradients) is rounding noise,
+    // which a shard's other summation order changes completely (measured: 230 of its 512
+    // entries differ by more than 1%). Adam's first steps move each weight by ~lr whatever the
+    // gradient's size, so those entries go +-lr at random and the runs drift apart slowly
+    // (losses 1e-7 apart for five steps, 1.2e-4 after ten; the weights 1.6e-3), while the CPU
+    // variants keep the rows' order and stay 1e-6 apart.
+    for (std::size_t i = 0; i < one.losses.size(); ++i) CHECK(two.losses[i] == Approx(one.losses[i]).epsilon(1e-3));
+    for (std::size_t i = 0; i < one.buffers.size(); ++i) CHECK(max_abs(two.buffers[i] - one.buffers[i]) <= 1e-3);
+    // Run to run at two threads: bit for bit.
+    CHECK(again.losses == two.losses);
+    for (std::size_t i = 0; i < two.params.size(); ++i) CHECK(again.params[i] == two.params[i]);
+    for (std::size_t i = 0; i < two.buffers.size(); ++i) CHECK(again.buffers[i] == two.buffers[i]);
+  }
 }
 
 void check_variants_agree(const nlohmann::json& arch) {
@@ -87,11 +147,20 @@ TEST_CASE("Transformer training steps agree across CPU variants", "[train][cpu]"
   check_variants_agree({{"type", "transformer"}});
 }
 
-TEST_CASE("Training steps under two threads are deterministic and bit-identical to one thread",
+TEST_CASE("FCNN: data-parallel steps on two threads match whole steps", "[train][cpu][data_parallel]") {
+  check_sharded_matches_whole("fcnn");
+}
+
+TEST_CASE("Transformer: data-parallel steps on two threads match whole steps", "[train][cpu][data_parallel]") {
+  check_sharded_matches_whole("transformer");
+}
+
+TEST_CASE("Whole training steps under two threads are deterministic and bit-identical to one thread",
           "[train][cpu][parallel]") {
-  // Every split (products by output feature or dW row, BatchNorm by column, GELU by row, Adam by
-  // element, dropout masks by entry index) computes each value with the same operations in the
-  // same order as one thread, so the results do not depend on the thread count.
+  // Whole steps (what the epoch loop runs for the FCNN after its first step, and for one thread):
+  // every op split (products by output feature or dW row, BatchNorm by column, GELU by row, Adam
+  // by element, dropout masks by entry index) computes each value with the same operations in
+  // the same order as one thread, so the results do not depend on the thread count.
   for (const char* type : {"fcnn", "transformer"}) {
     for (cpu::Variant v : cpu::supported_variants()) {
       cpu::ScopedVariant scope(v);

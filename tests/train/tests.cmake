@@ -16,8 +16,6 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/lr_schedule_test.cpp
 )
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cpu_variants_test.cpp)
-# Both published models trained by data-parallel steps against whole-batch steps
-target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/data_parallel_test.cpp)
 # The apps as processes (support/child_process.h): interrupted training, file names, CRLF.
 if(TARGET handretarget-train AND TARGET handretarget-predict)
   target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/app_process_test.cpp)
