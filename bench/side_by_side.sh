@@ -85,6 +85,20 @@ echo "== ours: benchmarks (medians of $REPS)"
 "$BUILD/bench/handretarget_bench" --benchmark_filter='BM_InferFcnn/plan:1|BM_InferTransformer/plan:1|BM_TrainEpoch' \
     --benchmark_repetitions="$REPS" --benchmark_report_aggregates_only=true \
     --benchmark_out="$OUT/ours_bench.json" --benchmark_out_format=json > "$OUT/ours_bench.txt"
+# 16 clients three ways against the server on port $1; results in $OUT/$2<mode>$3.txt.
+sixteen_clients() {
+  local mode extra
+  for mode in blocking loop spin; do
+    case $mode in
+      blocking) extra=() ;;
+      loop) extra=(--threads 1) ;;
+      spin) extra=(--threads 1 --spin) ;;
+    esac
+    "$BUILD/apps/predict/handretarget-loadgen" --port "$1" --clients 16 "${extra[@]}" \
+        --requests $((REQUESTS / 4)) > "$OUT/$2$mode$3.txt"
+  done
+}
+
 # Round trips: the server as shipped (--busy-poll 50) and always blocking (--busy-poll 0); 16
 # clients as 16 blocking threads (Unity-like), on one event loop (as wrk), and on one spinning
 # event loop (the client then costs the server no wake-ups: what the server alone sustains).
@@ -102,15 +116,7 @@ for busy in 50 0; do
     "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 1 --requests "$REQUESTS" \
         > "$OUT/ours_rtt_${model}_busy$busy.txt"
     if [[ $model == fcnn ]]; then
-      for mode in blocking loop spin; do
-        case $mode in
-          blocking) extra=() ;;
-          loop) extra=(--threads 1) ;;
-          spin) extra=(--threads 1 --spin) ;;
-        esac
-        "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 16 "${extra[@]}" \
-            --requests $((REQUESTS / 4)) > "$OUT/ours_rtt16_${mode}_busy$busy.txt"
-      done
+      sixteen_clients "$port" "ours_rtt16_" "_busy$busy"
     fi
     kill -TERM $pid 2>/dev/null || true
     wait $pid 2>/dev/null || true
@@ -126,15 +132,7 @@ pid=$!
 sleep 0.5
 echo "== transport floor (port $port)"
 "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 1 --requests "$REQUESTS" > "$OUT/floor_rtt.txt"
-for mode in blocking loop spin; do
-  case $mode in
-    blocking) extra=() ;;
-    loop) extra=(--threads 1) ;;
-    spin) extra=(--threads 1 --spin) ;;
-  esac
-  "$BUILD/apps/predict/handretarget-loadgen" --port "$port" --clients 16 "${extra[@]}" \
-      --requests $((REQUESTS / 4)) > "$OUT/floor_rtt16_${mode}.txt"
-done
+sixteen_clients "$port" "floor_rtt16_" ""
 kill $pid 2>/dev/null || true
 wait $pid 2>/dev/null || true
 
