@@ -1,5 +1,5 @@
 // The forward pass of the trained networks for one window of glove frames, in eval mode, as the
-// C++ inference plans compute it (lib/src/models/inference_fcnn.cpp, inference_transformer.cpp):
+// C++ inference plans compute it (each layer's lower_plan in lib/src/nn/ and lib/src/models/):
 // - FCNN: Linear + LeakyReLU per hidden layer; eval BatchNorm (after the activation) folded into
 //   the next Linear as W diag(s), b + W t with s = gamma / sqrt(var + 1e-5), t = beta - mean s;
 //   Dropout is the identity.

@@ -27,7 +27,7 @@ struct KernelTable {
                const float* b, long ldb, float* c, long ldc, bool accumulate, float* work);
   long (*gemm_work_floats)(long m, long n, long k);
 
-  // The inference plans' packed dense layer (models/inference_matvec.h has the layout): for each
+  // The inference plans' packed dense layer (core/inference_matvec.h has the layout): for each
   // of rows rows t, y_t = act(W x_t + bias [+ res_t]); w is panels of 16 outputs (in x 16 floats
   // each), bias panels * 16 floats; res may be nullptr.
   void (*dense_rows)(const float* w, const float* bias, long in, long out, const float* x,
