@@ -9,10 +9,8 @@
 #include <thread>
 #include <utility>
 #include <vector>
-#if defined(__x86_64__) || defined(__i386__)
-#include <immintrin.h>
-#endif
 
+#include "core/cpu_relax.h"
 #include "handretarget/core/errors.h"
 #include "handretarget/core/ops/elementwise.h"
 #include "handretarget/core/parallel.h"
@@ -21,12 +19,6 @@
 namespace handretarget {
 
 namespace {
-
-inline void cpu_relax() {
-#if defined(__x86_64__) || defined(__i386__)
-  _mm_pause();
-#endif
-}
 
 // Thrown in a shard that waits for one that has failed; the failed shard's exception is the one
 // run() rethrows.
@@ -53,7 +45,7 @@ class Barrier {
       if (spin > 2048) {
         std::this_thread::yield();
       } else {
-        cpu_relax();
+        detail::cpu_relax();
       }
     }
   }

@@ -1,10 +1,8 @@
 #include "handretarget/core/parallel.h"
 
 #include <chrono>
-#if defined(__x86_64__) || defined(__i386__)
-#include <immintrin.h>
-#endif
 
+#include "core/cpu_relax.h"
 #include "handretarget/core/cpu.h"
 
 namespace handretarget {
@@ -18,11 +16,6 @@ thread_local ScopedThreads* t_scope = nullptr;
 // earlier ~10 us spin. An idle scope still sleeps after this long.
 constexpr auto kSpinFor = std::chrono::microseconds(300);
 
-inline void cpu_relax() {
-#if defined(__x86_64__) || defined(__i386__)
-  _mm_pause();
-#endif
-}
 }  // namespace
 
 ScopedThreads* detail::current_scope() { return t_scope; }
@@ -84,7 +77,7 @@ void ScopedThreads::run_parts(void (*fn)(void*, int), void* ctx, bool team) {
     if (spin > 4096) {
       std::this_thread::yield();
     } else {
-      cpu_relax();
+      detail::cpu_relax();
     }
   }
 }
@@ -103,7 +96,7 @@ void ScopedThreads::worker(int index) {
   for (;;) {
     const auto spin_until = std::chrono::steady_clock::now() + kSpinFor;
     for (int spin = 0; generation_.load(std::memory_order_acquire) == seen; ++spin) {
-      cpu_relax();
+      detail::cpu_relax();
       if ((spin & 63) == 63 && std::chrono::steady_clock::now() > spin_until) break;
     }
     if (generation_.load(std::memory_order_acquire) == seen) {
