@@ -11,7 +11,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build clang libclang-rt-14-dev \
   libeigen3-dev nlohmann-json3-dev libfccp-dev catch2 libbenchmark-dev libasio-dev libcli11-dev \
   mono-mcs mono-runtime libmono-system-numerics-vectors4.0-cil \
-  python3-onnx libcpp-httplib-dev chromium jq \
+  python3-onnx libcpp-httplib-dev chromium jq ccache \
   g++-mingw-w64-x86-64-posix mingw-w64-tools wine wine64 zip unzip >/dev/null
 # tests/onnx: ONNX Runtime from npm, pinned by tests/onnx/package-lock.json. Its CPU binaries ship
 # inside the package; ONNXRUNTIME_NODE_INSTALL=skip stops its post-install step from fetching
