@@ -30,7 +30,7 @@ mcs -warn:4 -warnaserror -out:client.exe "$RUNTIME/GloveProtocolClient.cs" "$RUN
   "$SRC/tests/unity/ConsoleClient.cs"
 # System.Numerics(.Vectors): Vector4, used by the in-process model runtime (HandRetargetNetwork.cs).
 mcs -warn:4 -warnaserror -target:library -r:System.Numerics.dll -r:System.Numerics.Vectors.dll -out:unity-scripts.dll \
-  "$SRC/tests/unity/UnityEngineStub.cs" "$RUNTIME"/*.cs
+  "$SRC/tests/unity/UnityEngineStub.cs" "$RUNTIME"/*.cs "$RUNTIME"/Components/*.cs
 echo "compiled client.exe and the MonoBehaviours"
 
 # Known inputs: a grid, then the cases the server's input policy handles.

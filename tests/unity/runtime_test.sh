@@ -71,7 +71,7 @@ compile() {
   mcs -warn:4 -warnaserror -define:HANDRETARGET_NO_VECTOR4 -out:RuntimeTestPlain.exe "$SRC/tests/unity/RuntimeTest.cs" "${CORE[@]}"
   mcs -warn:4 -warnaserror -optimize+ "${REFS[@]}" -out:RuntimeTiming.exe "$SRC/tests/unity/RuntimeTiming.cs" "${CORE[@]}"
   # HandRetargetLocal and the other MonoBehaviours type-check against the UnityEngine stand-in.
-  mcs -warn:4 -warnaserror -target:library "${REFS[@]}" -out:unity-scripts.dll "$SRC/tests/unity/UnityEngineStub.cs" "$RUNTIME"/*.cs
+  mcs -warn:4 -warnaserror -target:library "${REFS[@]}" -out:unity-scripts.dll "$SRC/tests/unity/UnityEngineStub.cs" "$RUNTIME"/*.cs "$RUNTIME"/Components/*.cs
   echo "compiled RuntimeTest.exe, RuntimeTestPlain.exe, RuntimeTiming.exe and the MonoBehaviours"
 }
 

@@ -4,11 +4,11 @@
 // it reads the glove and predicts on the main thread (one pass takes well under a millisecond,
 // see apps/unity/README.md), and LateUpdate applies the newest angles, after any Animator.
 //
-// The model: a TextAsset (rename hand.hrm to hand.hrm.bytes so Unity imports it as binary; works
-// on every platform), or modelPath, a file read with File.ReadAllBytes (absolute, or relative to
-// Application.streamingAssetsPath; not inside an Android APK, where StreamingAssets is not a
-// directory: use the TextAsset there). A file that fails to load is logged once and the
-// component disables itself.
+// The model: a .hrm file dropped into Assets, which the Editor imports as a HandRetargetModelAsset
+// (its bytes ship inside the build, so it works on every platform), or modelPath, a file read
+// with File.ReadAllBytes (absolute, or relative to Application.streamingAssetsPath; not inside an
+// Android APK, where StreamingAssets is not a directory: use the asset there). A file that fails
+// to load is logged once and the component disables itself.
 using System;
 using System.Diagnostics;
 using System.IO;
@@ -18,8 +18,8 @@ namespace HandRetarget
 {
     public sealed class HandRetargetLocal : HandPoseDriver
     {
-        [Tooltip("The .hrm model imported as a TextAsset (name it hand.hrm.bytes)")]
-        public TextAsset model;
+        [Tooltip("A .hrm model file from Assets (imported as a HandRetargetModelAsset)")]
+        public HandRetargetModelAsset model;
         [Tooltip("Used when model is empty: a .hrm path, absolute or relative to StreamingAssets")]
         public string modelPath = "";
         [Tooltip("0 = predict every frame; else least ms between predictions. Models with context > 1 learned 20 Hz rows (50 ms)")]
@@ -86,8 +86,8 @@ namespace HandRetarget
 
         HandRetargetModel LoadModel()
         {
-            if (model != null) return HandRetargetModel.Load(model.bytes, model.name, HandRetargetModel.DefaultKernel);
-            if (string.IsNullOrEmpty(modelPath)) throw new ArgumentException("no model: set the model TextAsset or modelPath");
+            if (model != null) return model.Load();
+            if (string.IsNullOrEmpty(modelPath)) throw new ArgumentException("no model: drop a .hrm file into Assets and set it as the model, or set modelPath");
             string full = Path.IsPathRooted(modelPath) ? modelPath : Path.Combine(Application.streamingAssetsPath, modelPath);
             return HandRetargetModel.Load(full);
         }

@@ -1,0 +1,34 @@
+// Keeps a handretarget ONNX export's metadata (joint order, context, mirror; docs/onnx.md) as a
+// HandRetargetOnnxMetadata sub-asset of the imported .onnx. Called by the com.unity.ai.inference
+// import hook (InferenceEngine/HandRetargetOnnxMetadataReceiver.cs, compiled only with that
+// package); here, with no dependency on it, so that it is tested without the package.
+using System.Collections.Generic;
+using System.IO;
+using UnityEditor.AssetImporters;
+
+namespace HandRetarget.Editor
+{
+    public static class HandRetargetOnnxImport
+    {
+        // producer: the ONNX file's producer_name; files from other exporters are left alone
+        // (null). Metadata that our exporter would not write is a warning naming the key (the
+        // graph itself still imports), and no sub-asset.
+        public static HandRetargetOnnxMetadata AddMetadata(AssetImportContext ctx, string producer, IDictionary<string, string> props)
+        {
+            if (!HandRetargetOnnxInfo.IsOurs(producer)) return null;
+            HandRetargetOnnxInfo info;
+            try
+            {
+                info = HandRetargetOnnxInfo.FromMetadata(props, Path.GetFileName(ctx.assetPath));
+            }
+            catch (HandRetargetOnnxException e)
+            {
+                ctx.LogImportWarning(e.Message + "; no HandRetargetOnnxMetadata was made");
+                return null;
+            }
+            var asset = HandRetargetOnnxMetadata.FromInfo(info, Path.GetFileNameWithoutExtension(ctx.assetPath) + " handretarget metadata");
+            ctx.AddObjectToAsset("handretarget metadata", asset);
+            return asset;
+        }
+    }
+}
