@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages handretarget builds and tests with (with the MinGW-w64 cross
 # compiler, Wine and zip for the Windows build, scripts/test-windows.sh), and the npm packages of
-# tests/onnx and of the viewer page (apps/predict/viewer: bundled at build time, tested in chromium).
+# tests/onnx, of the viewer page (apps/predict/viewer: bundled at build time, tested in chromium)
+# and of the Unity package's checks (tests/unity-package: Ajv).
 set -euo pipefail
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
@@ -10,7 +11,7 @@ $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build clang libclang-rt-14-dev \
   libeigen3-dev nlohmann-json3-dev libfccp-dev catch2 libbenchmark-dev libasio-dev libcli11-dev \
-  mono-mcs mono-runtime libmono-system-numerics-vectors4.0-cil \
+  mono-mcs mono-runtime libmono-system-numerics-vectors4.0-cil nunit-console libnunit-cil-dev \
   python3-onnx libcpp-httplib-dev chromium jq ccache \
   g++-mingw-w64-x86-64-posix mingw-w64-tools wine wine64 zip unzip >/dev/null
 # tests/onnx: ONNX Runtime from npm, pinned by tests/onnx/package-lock.json. Its CPU binaries ship
@@ -24,3 +25,6 @@ fi
 # (the browser test drives Debian's chromium; the full puppeteer package would download its own),
 # pinned by apps/predict/viewer/package-lock.json.
 (cd "$(dirname "$0")/../apps/predict/viewer" && npm ci --no-audit --no-fund --loglevel=error)
+# The Unity package's checks: Ajv validates package.json and the .asmdef files
+# (tests/unity-package/check_package.mjs), pinned by tests/unity-package/package-lock.json.
+(cd "$(dirname "$0")/../tests/unity-package" && npm ci --no-audit --no-fund --loglevel=error)

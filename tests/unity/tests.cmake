@@ -1,3 +1,17 @@
+# The Unity package (apps/unity) checked without Unity (tests/unity-package/check_package.mjs;
+# apps/unity/README.md, "Tests"): .meta files, package.json and .asmdef schemas, layout and
+# version, each assembly compiled alone against the stand-ins here, the NUnit tests under Mono,
+# the tarball. Each skips (exit 77) without its tool (node, mcs/mono, nunit-console, ajv). No C++
+# is involved, so sanitizer builds (CI's second stage) leave them out.
+if(UNIX AND NOT HANDRETARGET_SANITIZE)
+  foreach(check metas schemas layout assemblies nunit tarball)
+    add_test(NAME unity.package.${check}
+      COMMAND bash ${PROJECT_SOURCE_DIR}/tests/unity-package/run_check.sh ${check} ${PROJECT_SOURCE_DIR}
+              ${CMAKE_BINARY_DIR}/unity-package/${check})
+    set_tests_properties(unity.package.${check} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  endforeach()
+endif()
+
 # The Unity side's plain C# classes, compiled with Mono's mcs and run against the real server
 # (skipped, exit 77, without mcs/mono). Uses the model5 fixture of tests/package.
 if(NOT TARGET handretarget-train OR NOT TARGET handretarget-predict OR NOT UNIX)
