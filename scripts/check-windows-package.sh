@@ -13,12 +13,16 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 unzip -q "$zip" -d "$work"
 dir="$work/$name"
-for f in handretarget-train.exe handretarget-predict.exe README.txt configs/fcnn.json unity/README.md \
-         unity/Runtime/HandRetargetClient.cs LICENSES/README.txt LICENSES/eigen3.txt LICENSES/nlohmann-json.txt \
+for f in handretarget-train.exe handretarget-predict.exe README.txt configs/fcnn.json configs/fcnn-rot6d-geodesic.json \
+         unity/README.md "unity/com.handretarget-$version.tgz" LICENSES/README.txt LICENSES/eigen3.txt LICENSES/nlohmann-json.txt \
          LICENSES/fast-cpp-csv-parser.txt LICENSES/asio.txt LICENSES/cli11.txt LICENSES/gcc-runtime-libstdc++-libgcc.txt \
          LICENSES/mingw-w64-runtime-winpthreads.txt LICENSES/MPL-2.0.txt LICENSES/GPL-3.txt; do
   [ -s "$dir/$f" ] || { echo "check-windows-package: $f is missing from the zip"; exit 1; }
 done
+# The Unity package: Unity's tarball layout (package/), its manifest at the project's version.
+tar -xzf "$dir/unity/com.handretarget-$version.tgz" -C "$work" package/package.json package/Runtime/Components/HandRetargetLocal.cs
+grep -q "\"version\": \"$version\"" "$work/package/package.json" || {
+  echo "check-windows-package: unity/com.handretarget-$version.tgz: package.json is not version $version"; exit 1; }
 for exe in "$dir"/*.exe; do
   dlls=$(x86_64-w64-mingw32-objdump -p "$exe" | sed -n 's/^\s*DLL Name: //p' | tr 'A-Z' 'a-z' | sort -u | tr '\n' ' ')
   for d in $dlls; do
@@ -32,7 +36,7 @@ done
 # Run from the unpacked folder, with relative paths, as the README's PowerShell lines do.
 cd "$dir"
 wine ./handretarget-train.exe synth --fingers 5 --rows 600 --seed 1 --out synth.csv
-wine ./handretarget-train.exe --config 'configs\fcnn.json' --data synth.csv --out hand.hrm --epochs 1 --quiet >/dev/null
+wine ./handretarget-train.exe --config 'configs\fcnn-rot6d-geodesic.json' --data synth.csv --out hand.hrm --epochs 1 --quiet >/dev/null
 info=$(wine ./handretarget-predict.exe info --model hand.hrm | tr -d '\r')
 echo "$info" | head -3
 echo "$info" | grep -q "TIMRP: 5 fingers, 45 angles; reply 180 bytes" || { echo "check-windows-package: unexpected info output"; exit 1; }

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Writes dist/handretarget-<version>-windows-x64.zip: the two .exe files (cross-built with
-# MinGW-w64, runtime linked in), configs/, the Unity scripts, a README for Windows users and the
+# MinGW-w64, runtime linked in), configs/, the Unity package as a tarball for Unity's Package
+# Manager (scripts/package-unity.sh) with its README, a README for Windows users and the
 # licence notices of everything linked into the programs. Builds build-windows/ if needed
 # (scripts/test-windows.sh builds and tests it; scripts/check-windows-package.sh checks the zip).
 set -euo pipefail
@@ -19,7 +20,8 @@ mkdir -p "$stage/LICENSES"
 cp build-windows/apps/train/handretarget-train.exe build-windows/apps/predict/handretarget-predict.exe "$stage/"
 x86_64-w64-mingw32-strip "$stage"/*.exe
 cp -r configs "$stage/configs"
-cp -r apps/unity "$stage/unity"
+scripts/package-unity.sh "$stage/unity" >/dev/null
+cp apps/unity/README.md "$stage/unity/README.md"
 sed "s/@VERSION@/$version/" packaging/windows/README.txt | sed 's/$/\r/' >"$stage/README.txt"
 
 # What the programs contain: the header-only libraries compiled into them, and the MinGW-w64
