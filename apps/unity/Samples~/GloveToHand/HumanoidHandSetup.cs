@@ -1,8 +1,8 @@
 // Fills a HandRetargetLocal's palm and 15 joints from a Humanoid rig's Animator (any avatar that
 // Unity has mapped as Humanoid: the hand and the proximal, intermediate and distal bone of each
 // finger), so that a hand is wired by adding two components rather than by dragging 16 bones.
-// It runs when the component is added in the Editor (Reset) and at Awake when the joints are not
-// set yet.
+// It runs when the component is added in the Editor (Reset), from the component's menu ("Wire from
+// the Animator", e.g. after ticking rightHand) and at Awake when the joints are not set yet.
 using UnityEngine;
 
 namespace HandRetarget.Samples
@@ -46,6 +46,7 @@ namespace HandRetarget.Samples
 
         // Sets the palm and joints from the Animator; logs what is missing and leaves the
         // component as it was when the rig is not Humanoid.
+        [ContextMenu("Wire from the Animator")]
         public void Wire()
         {
             if (animator == null || !animator.isHuman)

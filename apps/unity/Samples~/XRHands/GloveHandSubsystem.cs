@@ -1,7 +1,6 @@
 // The glove as an XR Hands hand: an XRHandSubsystem whose provider reports the joints of a hand
-// that HandRetargetLocal drives (GloveXRHand), so that code written for XR Hands (XRHandSubsystem
-// .updatedHands, XRHandSkeletonDriver, gesture detection, XR Interaction Toolkit's hand
-// interactors) takes the glove as a tracked hand. Poses are reported relative to the XR Origin,
+// that HandRetargetLocal drives (GloveXRHand), so that code reading hands from an XRHandSubsystem
+// (leftHand / rightHand, the updatedHands event) takes the glove as a tracked hand. Poses are reported relative to the XR Origin,
 // as XR Hands defines them. Written against com.unity.xr.hands 1.1-1.5; this assembly compiles
 // only when the package is installed (its asmdef's versionDefines and defineConstraints).
 using Unity.Collections;
