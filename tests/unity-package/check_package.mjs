@@ -21,7 +21,7 @@
 // Exit 77 with "SKIPPED: ..." when a tool it needs (mcs, mono, nunit-console, ajv) is missing.
 import { execFileSync, spawnSync } from 'node:child_process';
 import { createRequire } from 'node:module';
-import { existsSync, mkdirSync, readdirSync, readFileSync, rmSync, statSync } from 'node:fs';
+import { cpSync, existsSync, mkdirSync, readdirSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { basename, dirname, join, relative, sep } from 'node:path';
 import { fileURLToPath, pathToFileURL } from 'node:url';
 
@@ -89,7 +89,24 @@ const precompiled = { 'nunit.framework.dll': nunitDll };
 
 function checkMetas() {
   for (const p of metas.problems(pkg)) fail(p);
-  finish(`metas: ${metas.assetPaths(pkg).length} files and folders, each with one .meta; GUIDs 32 hex and unique`);
+  // The check must be able to fail: a copy of the package with one defect of each kind.
+  rmSync(workDir, { recursive: true, force: true });
+  const copy = join(workDir, 'package');
+  mkdirSync(workDir, { recursive: true });
+  cpSync(pkg, copy, { recursive: true });
+  const guidOf = (f) => metas.readGuid(readFileSync(join(copy, f), 'utf8'));
+  rmSync(join(copy, 'README.md.meta'));                                             // missing
+  writeFileSync(join(copy, 'Gone.cs.meta'), metas.metaText('Gone.cs', false));      // orphaned
+  const cs = readFileSync(join(copy, 'Runtime', 'GloveRecording.cs.meta'), 'utf8');
+  writeFileSync(join(copy, 'Runtime', 'GloveRecording.cs.meta'), cs.replace(/^guid: .*$/m, 'guid: 12345'));  // not 32 hex
+  const dup = guidOf('CHANGELOG.md.meta');
+  const lic = readFileSync(join(copy, 'LICENSE.md.meta'), 'utf8');
+  writeFileSync(join(copy, 'LICENSE.md.meta'), lic.replace(/^guid: .*$/m, `guid: ${dup}`));              // duplicate
+  const found = metas.problems(copy).join('\n');
+  for (const [what, needle] of [['a missing .meta', 'README.md: no .meta'], ['an orphaned .meta', 'Gone.cs.meta: orphaned'],
+                                ['a GUID that is not 32 hex', "GUID '12345' is not 32"], ['a duplicate GUID', `GUID ${dup} is also`]])
+    if (!found.includes(needle)) fail(`the .meta check misses ${what} (found: ${found || 'nothing'})`);
+  finish(`metas: ${metas.assetPaths(pkg).length} files and folders, each with one .meta; GUIDs 32 hex and unique; 4 planted defects found`);
 }
 
 async function checkSchemas() {

@@ -30,6 +30,18 @@ namespace HandRetarget.EditorTests
         }
 
         [Test]
+        public void ARealExportsMetadata()
+        {
+            var ctx = new AssetImportContext("Assets/tiny.onnx");
+            HandRetargetOnnxMetadata meta = HandRetargetOnnxImport.AddMetadata(ctx, TestModel.OnnxProducer, TestModel.OnnxMetadata());
+            Assert.IsNotNull(meta);
+            Assert.AreEqual(9, meta.JointCount);
+            Assert.AreEqual(1, meta.Context);
+            Assert.AreEqual(TestModel.Summary, meta.Summary);
+            Assert.IsEmpty(ctx.Warnings);
+        }
+
+        [Test]
         public void OtherExportersFilesAreLeftAlone()
         {
             var ctx = new AssetImportContext("Assets/other.onnx");

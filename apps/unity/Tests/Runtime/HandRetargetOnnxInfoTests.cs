@@ -50,6 +50,23 @@ namespace HandRetarget.Tests
         }
 
         [Test]
+        public void ReadsARealExport()
+        {
+            // TestModel's ONNX export, as handretarget-predict export wrote it.
+            Assert.IsTrue(HandRetargetOnnxInfo.IsOurs(TestModel.OnnxProducer));
+            HandRetargetOnnxInfo info = HandRetargetOnnxInfo.FromMetadata(TestModel.OnnxMetadata(), "tiny.onnx");
+            Assert.AreEqual(TestModel.Fingers, info.Layout);
+            Assert.AreEqual(TestModel.Angles[0].Length / 3, info.JointCount);
+            Assert.AreEqual(new[] { "Thumb01", "Thumb02", "Thumb03", "Index01", "Index02", "Index03", "Middle01", "Middle02", "Middle03" },
+                            info.JointNames);
+            Assert.AreEqual(1, info.Context);
+            Assert.IsFalse(info.Mirror);
+            Assert.AreEqual("fcnn", info.ModelKind);
+            Assert.AreEqual(TestModel.Summary, info.Summary);
+            Assert.AreEqual(64, info.ModelSha256.Length);
+        }
+
+        [Test]
         public void OnlyOurProducerIsOurs()
         {
             Assert.IsTrue(HandRetargetOnnxInfo.IsOurs("handretarget"));

@@ -2,6 +2,7 @@
 // A 12142-byte model file written by handretarget-train (fcnn, 27 angles (TIM), euler-sincos 42 targets, context 1, 434 parameters), and what
 // handretarget-predict csv and info give for it.
 using System;
+using System.Collections.Generic;
 
 namespace HandRetarget.Tests
 {
@@ -36,8 +37,28 @@ namespace HandRetarget.Tests
             new float[] { -23.305404663085938f, -159.5592803955078f, -31.448585510253906f, -0.019463542848825455f, -154.11544799804688f, -21.103084564208984f, 34.49396514892578f, -157.2503662109375f, -18.830785751342773f, 55.57466506958008f, -87.32147216796875f, -6.8273210525512695f, 61.68940353393555f, -86.15110778808594f, 27.722867965698242f, 59.77876663208008f, 85.99314880371094f, -0.580513596534729f, 58.19999313354492f, -65.80540466308594f, 17.589824676513672f, 46.113765716552734f, 23.11174201965332f, 87.5820541381836f, 52.78907012939453f, 8.788894653320312f, 171.2874298095703f },
         };
 
+        // tiny.onnx (handretarget-predict export --model tiny.hrm): its producer_name and metadata props.
+        public const string OnnxProducer = "handretarget";
+        public static Dictionary<string, string> OnnxMetadata()
+        {
+            return new Dictionary<string, string>
+            {
+                { "layout", "TIM" },
+                { "angle_columns", "Joint1Tx,Joint1Ty,Joint1Tz,Joint2Tx,Joint2Ty,Joint2Tz,Joint3Tx,Joint3Ty,Joint3Tz,Joint1Ix,Joint1Iy,Joint1Iz,Joint2Ix,Joint2Iy,Joint2Iz,Joint3Ix,Joint3Iy,Joint3Iz,Joint1Mx,Joint1My,Joint1Mz,Joint2Mx,Joint2My,Joint2Mz,Joint3Mx,Joint3My,Joint3Mz" },
+                { "joint_names", "Thumb01,Thumb02,Thumb03,Index01,Index02,Index03,Middle01,Middle02,Middle03" },
+                { "encoding", "{\"name\":\"euler-sincos\",\"sincos_indices\":[0,1,2,3,4,5,6,7,8,13,14,16,17,25,26]}" },
+                { "context", "1" },
+                { "model_kind", "fcnn" },
+                { "synergy_mode", "none" },
+                { "mirror", "false" },
+                { "model_format_version", "2" },
+                { "model_sha256", "6902086d801206ef011896489c5eb03b622a6de96766e12afa43ea253b57e0ef" },
+                { "summary", "fcnn, 27 angles (TIM), euler-sincos 42 targets, context 1, 434 parameters" },
+            };
+        }
+
         const string Base64 =
-            "SFJUTU9ERUwCAAAAj4lthU4oAAAAAAAAewogImFyY2hpdGVjdHVyZSI6IHsKICAiYmV0d2VlbiI6IFsKICAgImJhdGNobm9ybSIK" +
+            "SFJUTU9ERUwCAAAAeTjnPE4oAAAAAAAAewogImFyY2hpdGVjdHVyZSI6IHsKICAiYmV0d2VlbiI6IFsKICAgImJhdGNobm9ybSIK" +
             "ICBdLAogICJkcm9wb3V0IjogMC4zMDAwMDAwMTE5MjA5Mjg5NiwKICAiaGlkZGVuIjogWwogICA4CiAgXSwKICAiaW8iOiB7CiAg" +
             "ICJjb250ZXh0IjogMSwKICAgImZpbmdlcl9zaXplcyI6IFsKICAgIDE4LAogICAgMTMsCiAgICAxMQogICBdLAogICAiZnJhbWVf" +
             "aW5wdXRzIjogNCwKICAgIm91dHB1dHMiOiA0MgogIH0sCiAgImxlYWt5X3Nsb3BlIjogMC4wMDk5OTk5OTk3NzY0ODI1ODIsCiAg" +
@@ -167,7 +188,7 @@ namespace HandRetarget.Tests
             "CiAgICAgImZpbmdlcnRpcF9tbSI6IDU4LjE2NzIwNzg0NTg5Nzk0LAogICAgICJqb2ludF9tbSI6IDQwLjc3MjYzNjU4Nzc2NjI4" +
             "NgogICAgfSwKICAgIHsKICAgICAiZmluZ2VyIjogIm1pZGRsZSIsCiAgICAgImZpbmdlcnRpcF9tbSI6IDY3LjE1MjE3NzQ4OTYy" +
             "MDU0LAogICAgICJqb2ludF9tbSI6IDQ2LjgxMDMyOTQ0MTI4MzY4CiAgICB9CiAgIF0sCiAgICJyb3dzIjogODAsCiAgICJzX3Bl" +
-            "cl9lcG9jaCI6IDAuMDAwOTAzNDU1LAogICAic2VlZCI6IDAsCiAgICJzZWxlY3Rpb24iOiAidmFsaWRhdGlvbiIsCiAgICJzbW9v" +
+            "cl9lcG9jaCI6IDAuMDAwOTEwOTM2LAogICAic2VlZCI6IDAsCiAgICJzZWxlY3Rpb24iOiAidmFsaWRhdGlvbiIsCiAgICJzbW9v" +
             "dGhuZXNzX3ByZWRfZGVnIjogbnVsbCwKICAgInNtb290aG5lc3NfdHJ1ZV9kZWciOiBudWxsLAogICAic3BsaXQiOiAicmFuZG9t" +
             "IiwKICAgInN5bmVyZ3kiOiB7CiAgICAiYWxwaGEiOiAxLjAsCiAgICAiYmV0YSI6IDEuMCwKICAgICJjb25zdHJhaW50IjogZmFs" +
             "c2UsCiAgICAiZ2FtbWEiOiAwLjAsCiAgICAibW9kZSI6ICJub25lIgogICB9LAogICAidGVzdF9tc2UiOiAxLjMxNDM0ODg0MzQw" +
