@@ -1,9 +1,8 @@
 // Stand-in for the UnityEditor members apps/unity's Editor assembly uses: the ScriptedImporter
 // API of UnityEditor.AssetImporters (public since Unity 2020.2; before that it was
 // UnityEditor.Experimental.AssetImporters), custom inspectors and EditorGUILayout, as in Unity
-// 2020.2-6000.x's scripting reference. AssetImportContext records what an importer adds and logs
-// so that tests/unity-package can run the importer under Mono and check it; everything else does
-// nothing. Compiled against UnityEngineStub.cs.
+// 2020.2-6000.x's scripting reference. Compile-only: nothing here imports anything (the package's
+// importers take an IImportTarget, which the tests record). Compiled against UnityEngineStub.cs.
 using System;
 using System.Collections.Generic;
 using UnityEngine;
@@ -54,21 +53,17 @@ namespace UnityEditor.AssetImporters
     }
     public abstract class ScriptedImporterEditor : AssetImporterEditor { }
 
+    // No public constructor, as in Unity: only an import makes one.
     public class AssetImportContext
     {
-        // Test support: a context for a file at assetPath; what the importer did is recorded below.
-        public AssetImportContext(string assetPath) { this.assetPath = assetPath; }
-        public string assetPath { get; private set; }
-        public UnityEngine.Object mainObject { get; private set; }
-        public readonly List<KeyValuePair<string, UnityEngine.Object>> Added = new List<KeyValuePair<string, UnityEngine.Object>>();
-        public readonly List<string> Errors = new List<string>();
-        public readonly List<string> Warnings = new List<string>();
-
-        public void AddObjectToAsset(string identifier, UnityEngine.Object obj) { Added.Add(new KeyValuePair<string, UnityEngine.Object>(identifier, obj)); }
-        public void AddObjectToAsset(string identifier, UnityEngine.Object obj, Texture2D thumbnail) { AddObjectToAsset(identifier, obj); }
-        public void SetMainObject(UnityEngine.Object obj) { mainObject = obj; }
-        public void LogImportError(string msg, UnityEngine.Object obj = null) { Errors.Add(msg); }
-        public void LogImportWarning(string msg, UnityEngine.Object obj = null) { Warnings.Add(msg); }
+        internal AssetImportContext() { }
+        public string assetPath { get { return ""; } }
+        public UnityEngine.Object mainObject { get { return null; } }
+        public void AddObjectToAsset(string identifier, UnityEngine.Object obj) { }
+        public void AddObjectToAsset(string identifier, UnityEngine.Object obj, Texture2D thumbnail) { }
+        public void SetMainObject(UnityEngine.Object obj) { }
+        public void LogImportError(string msg, UnityEngine.Object obj = null) { }
+        public void LogImportWarning(string msg, UnityEngine.Object obj = null) { }
         public void DependsOnSourceAsset(string path) { }
     }
 }

@@ -22,14 +22,14 @@ namespace HandRetarget.Editor
                 ctx.LogImportError(ctx.assetPath + ": " + e.Message);
                 return;
             }
-            Import(ctx, bytes);
+            Import(new ContextImportTarget(ctx), bytes);
         }
 
         // The import itself, given the file's bytes: the asset (also set as the import's main
         // object), or null after logging the reader's error.
-        public static HandRetargetModelAsset Import(AssetImportContext ctx, byte[] bytes)
+        public static HandRetargetModelAsset Import(IImportTarget ctx, byte[] bytes)
         {
-            string file = Path.GetFileName(ctx.assetPath);
+            string file = Path.GetFileName(ctx.AssetPath);
             HandRetargetModelAsset asset;
             try
             {
@@ -37,13 +37,13 @@ namespace HandRetarget.Editor
             }
             catch (HandRetargetModelException e)
             {
-                ctx.LogImportError(e.Message);
+                ctx.LogError(e.Message);
                 return null;
             }
-            asset.name = Path.GetFileNameWithoutExtension(ctx.assetPath);
-            ctx.AddObjectToAsset("model", asset);
+            asset.name = Path.GetFileNameWithoutExtension(ctx.AssetPath);
+            ctx.AddObject("model", asset);
             ctx.SetMainObject(asset);
-            if (asset.Warning.Length > 0) ctx.LogImportWarning(file + ": " + asset.Warning);
+            if (asset.Warning.Length > 0) ctx.LogWarning(file + ": " + asset.Warning);
             return asset;
         }
     }

@@ -4,7 +4,6 @@
 // package); here, with no dependency on it, so that it is tested without the package.
 using System.Collections.Generic;
 using System.IO;
-using UnityEditor.AssetImporters;
 
 namespace HandRetarget.Editor
 {
@@ -13,21 +12,21 @@ namespace HandRetarget.Editor
         // producer: the ONNX file's producer_name; files from other exporters are left alone
         // (null). Metadata that our exporter would not write is a warning naming the key (the
         // graph itself still imports), and no sub-asset.
-        public static HandRetargetOnnxMetadata AddMetadata(AssetImportContext ctx, string producer, IDictionary<string, string> props)
+        public static HandRetargetOnnxMetadata AddMetadata(IImportTarget ctx, string producer, IDictionary<string, string> props)
         {
             if (!HandRetargetOnnxInfo.IsOurs(producer)) return null;
             HandRetargetOnnxInfo info;
             try
             {
-                info = HandRetargetOnnxInfo.FromMetadata(props, Path.GetFileName(ctx.assetPath));
+                info = HandRetargetOnnxInfo.FromMetadata(props, Path.GetFileName(ctx.AssetPath));
             }
             catch (HandRetargetOnnxException e)
             {
-                ctx.LogImportWarning(e.Message + "; no HandRetargetOnnxMetadata was made");
+                ctx.LogWarning(e.Message + "; no HandRetargetOnnxMetadata was made");
                 return null;
             }
-            var asset = HandRetargetOnnxMetadata.FromInfo(info, Path.GetFileNameWithoutExtension(ctx.assetPath) + " handretarget metadata");
-            ctx.AddObjectToAsset("handretarget metadata", asset);
+            var asset = HandRetargetOnnxMetadata.FromInfo(info, Path.GetFileNameWithoutExtension(ctx.AssetPath) + " handretarget metadata");
+            ctx.AddObject("handretarget metadata", asset);
             return asset;
         }
     }

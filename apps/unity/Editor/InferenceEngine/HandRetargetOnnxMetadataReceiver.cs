@@ -11,7 +11,7 @@ namespace HandRetarget.Editor
     {
         public void OnMetadataImported(AssetImportContext ctx, ONNXModelMetadata metadata)
         {
-            HandRetargetOnnxImport.AddMetadata(ctx, metadata.ProducerName, metadata.MetadataProps);
+            HandRetargetOnnxImport.AddMetadata(new ContextImportTarget(ctx), metadata.ProducerName, metadata.MetadataProps);
         }
     }
 }

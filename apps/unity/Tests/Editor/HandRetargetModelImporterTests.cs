@@ -1,7 +1,6 @@
-// The .hrm importer and its Inspector, given an import context (the tests' UnityEditor stand-in
-// records what the importer adds and logs; in Unity the Test Runner passes the real one).
+// The .hrm importer and its Inspector, given an import target that records what the importer
+// adds and logs (in an import, Unity's AssetImportContext takes its place).
 using NUnit.Framework;
-using UnityEditor.AssetImporters;
 using HandRetarget.Editor;
 using HandRetarget.Tests;
 
@@ -13,7 +12,7 @@ namespace HandRetarget.EditorTests
         [Test]
         public void AModelFileBecomesTheMainAsset()
         {
-            var ctx = new AssetImportContext("Assets/Models/hand.hrm");
+            var ctx = new RecordingImportTarget("Assets/Models/hand.hrm");
             HandRetargetModelAsset asset = HandRetargetModelImporter.Import(ctx, TestModel.Bytes());
             Assert.IsNotNull(asset);
             Assert.AreSame(asset, ctx.mainObject);
@@ -31,7 +30,7 @@ namespace HandRetarget.EditorTests
         {
             byte[] bytes = TestModel.Bytes();
             bytes[bytes.Length - 5] ^= 0x10;
-            var ctx = new AssetImportContext("Assets/Models/broken.hrm");
+            var ctx = new RecordingImportTarget("Assets/Models/broken.hrm");
             Assert.IsNull(HandRetargetModelImporter.Import(ctx, bytes));
             Assert.IsNull(ctx.mainObject);
             Assert.IsEmpty(ctx.Added);
@@ -42,7 +41,7 @@ namespace HandRetarget.EditorTests
         [Test]
         public void AnEmptyFileIsRefused()
         {
-            var ctx = new AssetImportContext("Assets/empty.hrm");
+            var ctx = new RecordingImportTarget("Assets/empty.hrm");
             Assert.IsNull(HandRetargetModelImporter.Import(ctx, new byte[0]));
             Assert.AreEqual(1, ctx.Errors.Count);
             StringAssert.StartsWith("empty.hrm: ", ctx.Errors[0]);

@@ -1,7 +1,6 @@
 // The ONNX metadata kept as a HandRetargetOnnxMetadata sub-asset when an export is imported.
 using System.Collections.Generic;
 using NUnit.Framework;
-using UnityEditor.AssetImporters;
 using HandRetarget.Editor;
 using HandRetarget.Tests;
 
@@ -13,7 +12,7 @@ namespace HandRetarget.EditorTests
         [Test]
         public void OurExportGetsItsMetadataAsASubAsset()
         {
-            var ctx = new AssetImportContext("Assets/hand.onnx");
+            var ctx = new RecordingImportTarget("Assets/hand.onnx");
             HandRetargetOnnxMetadata meta = HandRetargetOnnxImport.AddMetadata(ctx, "handretarget", HandRetargetOnnxInfoTests.Props("TIMRP", 4, true));
             Assert.IsNotNull(meta);
             Assert.AreEqual(1, ctx.Added.Count);
@@ -32,7 +31,7 @@ namespace HandRetarget.EditorTests
         [Test]
         public void ARealExportsMetadata()
         {
-            var ctx = new AssetImportContext("Assets/tiny.onnx");
+            var ctx = new RecordingImportTarget("Assets/tiny.onnx");
             HandRetargetOnnxMetadata meta = HandRetargetOnnxImport.AddMetadata(ctx, TestModel.OnnxProducer, TestModel.OnnxMetadata());
             Assert.IsNotNull(meta);
             Assert.AreEqual(9, meta.JointCount);
@@ -44,7 +43,7 @@ namespace HandRetarget.EditorTests
         [Test]
         public void OtherExportersFilesAreLeftAlone()
         {
-            var ctx = new AssetImportContext("Assets/other.onnx");
+            var ctx = new RecordingImportTarget("Assets/other.onnx");
             Assert.IsNull(HandRetargetOnnxImport.AddMetadata(ctx, "pytorch", new Dictionary<string, string>()));
             Assert.IsEmpty(ctx.Added);
             Assert.IsEmpty(ctx.Warnings);
@@ -55,7 +54,7 @@ namespace HandRetarget.EditorTests
         {
             Dictionary<string, string> props = HandRetargetOnnxInfoTests.Props("TIM", 1, false);
             props.Remove("joint_names");
-            var ctx = new AssetImportContext("Assets/hand.onnx");
+            var ctx = new RecordingImportTarget("Assets/hand.onnx");
             Assert.IsNull(HandRetargetOnnxImport.AddMetadata(ctx, "handretarget", props));
             Assert.IsEmpty(ctx.Added);
             Assert.AreEqual(1, ctx.Warnings.Count);
