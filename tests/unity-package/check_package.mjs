@@ -177,6 +177,11 @@ function checkLayout() {
     if (!existsSync(join(pkg, f))) fail(`apps/unity/${f} is missing`);
   if (!readFileSync(join(pkg, 'CHANGELOG.md'), 'utf8').includes(`[${manifest.version}]`))
     fail(`CHANGELOG.md has no entry for [${manifest.version}]`);
+  // The install lines name the version; they must follow it.
+  const readme = readFileSync(join(pkg, 'README.md'), 'utf8');
+  for (const m of readme.matchAll(/com\.handretarget-([0-9][^ `]*?)\.tgz|\?path=\/apps\/unity#v([0-9][^ `"]*)/g))
+    if ((m[1] ?? m[2]) !== manifest.version) fail(`apps/unity/README.md: '${m[0]}' names version ${m[1] ?? m[2]}, package.json has ${manifest.version}`);
+  if (!readme.includes(`com.handretarget-${manifest.version}.tgz`)) fail(`apps/unity/README.md does not name com.handretarget-${manifest.version}.tgz`);
 
   const { defs, orphans } = assemblies();
   for (const f of orphans) fail(`${f}: in no assembly (no .asmdef in its folder or above)`);
