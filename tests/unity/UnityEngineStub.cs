@@ -139,6 +139,11 @@ namespace UnityEngine
     }
 }
 
+namespace UnityEngine.Scripting
+{
+    [AttributeUsage(AttributeTargets.All)] public class PreserveAttribute : Attribute { }
+}
+
 namespace UnityEngine.SubsystemsImplementation
 {
     public abstract class SubsystemProvider

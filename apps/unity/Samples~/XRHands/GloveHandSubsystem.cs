@@ -5,11 +5,15 @@
 // only when the package is installed (its asmdef's versionDefines and defineConstraints).
 using Unity.Collections;
 using UnityEngine;
+using UnityEngine.Scripting;
 using UnityEngine.XR.Hands;
 using UnityEngine.XR.Hands.ProviderImplementation;
 
 namespace HandRetarget.Samples
 {
+    // Preserve: both types are made by reflection from the descriptor, which IL2CPP's code
+    // stripping cannot see.
+    [Preserve]
     public sealed class GloveHandSubsystem : XRHandSubsystem
     {
         public const string Id = "handretarget-glove-hands";
@@ -43,6 +47,7 @@ namespace HandRetarget.Samples
         public static readonly Hand Left = new Hand(), Right = new Hand();
     }
 
+    [Preserve]
     public sealed class GloveHandProvider : XRHandSubsystemProvider
     {
         public override void Start() { }
