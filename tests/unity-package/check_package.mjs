@@ -200,8 +200,9 @@ function checkLayout() {
   finish(`layout: version ${manifest.version} agrees; ${(manifest.samples ?? []).length} samples; ${defs.length} assemblies cover every .cs`);
 }
 
-// Compiles every assembly in dependency order into workDir; returns name -> dll path.
-function compileAll() {
+// Compiles every assembly (or those named in only, with what they reference) in dependency order
+// into workDir; returns name -> dll path.
+function compileAll(only = null) {
   for (const t of ['mcs', 'mono']) if (!have(t)) skip(`${t} not found (Debian: apt-get install mono-mcs mono-runtime)`);
   rmSync(workDir, { recursive: true, force: true });
   mkdirSync(workDir, { recursive: true });
@@ -250,7 +251,7 @@ function compileAll() {
     built.set(d.json.name, dll);
     return dll;
   };
-  for (const d of defs) build(d);
+  for (const d of defs) if (!only || only.includes(d.json.name)) build(d);
   return failures.length ? null : built;
 }
 
@@ -266,10 +267,11 @@ function checkAssemblies() {
 function checkNunit() {
   if (!have('nunit-console')) skip('nunit-console not found (Debian: apt-get install nunit-console libnunit-cil-dev)');
   if (!existsSync(nunitDll)) skip(`${nunitDll} not found (Debian: apt-get install libnunit-cil-dev)`);
-  const built = compileAll();
+  const tests = ['HandRetarget.Tests', 'HandRetarget.Editor.Tests'];
+  const built = compileAll(tests);
   if (!built) finish('');
   let total = 0;
-  for (const name of ['HandRetarget.Tests', 'HandRetarget.Editor.Tests']) {
+  for (const name of tests) {
     const xml = join(workDir, `${name}.xml`);
     const r = spawnSync('nunit-console', ['-nologo', '-noshadow', `-xml=${xml}`, built.get(name)], { encoding: 'utf8', cwd: workDir });
     process.stdout.write(r.stdout);
