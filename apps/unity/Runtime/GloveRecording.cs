@@ -65,6 +65,23 @@ namespace HandRetarget
             return lo;
         }
 
+        // One turn of a looped replay: the recording plus one row interval (the mean spacing of
+        // its rows; DefaultRowInterval for a single row), so the last row is held about as long
+        // as the others before the first comes back.
+        public double LoopPeriod
+        {
+            get { return Duration + (times.Length > 1 ? Duration / (times.Length - 1) : DefaultRowInterval); }
+        }
+
+        // The row a replay shows t seconds after it started: RowAt(t), or with loop the row of
+        // the recording repeated every LoopPeriod.
+        public int PlaybackRow(double t, bool loop)
+        {
+            double period = LoopPeriod;
+            if (loop && period > 0 && t >= 0) t %= period;
+            return RowAt(t);
+        }
+
         public static GloveRecording Load(string path)
         {
             return Parse(File.ReadAllText(path), Path.GetFileName(path));

@@ -59,11 +59,7 @@ namespace HandRetarget.Samples
         {
             if (!enabled || loaded == null) return false;
             double t = (Time.timeAsDouble - startTime) * speed;
-            // One period is the recording plus one row's interval, so the last row is held as long
-            // as the others before the first comes back.
-            double period = loaded.Duration + (loaded.RowCount > 1 ? loaded.Duration / (loaded.RowCount - 1) : GloveRecording.DefaultRowInterval);
-            if (loop && period > 0) t %= period;
-            loaded.GetInputs(loaded.RowAt(t), inputs);
+            loaded.GetInputs(loaded.PlaybackRow(t, loop), inputs);
             return true;
         }
     }

@@ -3,8 +3,8 @@
 // hand.onnx into Assets (the package imports it as a ModelAsset, and this package's import hook
 // adds its HandRetargetOnnxMetadata as a sub-asset), set model and metadata, the glove input, the
 // palm and the joints in the metadata's joint order. Each Update runs one window of the last T
-// glove frames (T = metadata.Context; the first frame fills the older slots, as the server's
-// stream does) and sets joint.rotation = palm.rotation * rotations[j], the same pose
+// glove frames (GloveWindow: T = metadata.Context; the first frame fills the older slots, as the
+// server's stream does) and sets joint.rotation = palm.rotation * rotations[j], the same pose
 // HandPoseDriver gives from the angles. Compiled only when com.unity.ai.inference is installed.
 using Unity.InferenceEngine;
 using UnityEngine;
@@ -24,9 +24,8 @@ namespace HandRetarget.Samples
         public BackendType backend = BackendType.CPU;
 
         Worker worker;
-        Tensor<float> window;
-        float[] frames;        // [T, 4], oldest frame first
-        int framesSeen;
+        Tensor<float> tensor;
+        GloveWindow window;
         readonly float[] glove = new float[4];
 
         void OnEnable()
@@ -41,25 +40,24 @@ namespace HandRetarget.Samples
                 Debug.LogWarning("GloveOnnxHand: " + joints.Length + " joints for the model's " + metadata.JointCount + " (" +
                                  string.Join(", ", metadata.JointNames) + "); extra joints or rotations are ignored");
             worker = new Worker(ModelLoader.Load(model), backend);
-            frames = new float[metadata.Context * 4];
-            window = new Tensor<float>(new TensorShape(1, metadata.Context, 4), frames);
-            framesSeen = 0;
+            window = new GloveWindow(metadata.Context);
+            tensor = new Tensor<float>(new TensorShape(1, metadata.Context, 4), window.Frames);
         }
 
         void OnDisable()
         {
-            if (window != null) window.Dispose();
+            if (tensor != null) tensor.Dispose();
             if (worker != null) worker.Dispose();
-            window = null;
+            tensor = null;
             worker = null;
         }
 
         void Update()
         {
             if (worker == null || input == null || palm == null || !input.TryRead(glove)) return;
-            Push(glove);
-            window.Upload(frames);
-            worker.Schedule(window);
+            window.Push(glove);
+            tensor.Upload(window.Frames);
+            worker.Schedule(tensor);
             var rotations = worker.PeekOutput("rotations") as Tensor<float>;   // [1, joints, 4], (x, y, z, w)
             float[] q = rotations.DownloadToArray();
             Quaternion p = palm.rotation;
@@ -69,23 +67,6 @@ namespace HandRetarget.Samples
                 if (joints[j] == null) continue;
                 joints[j].rotation = p * new Quaternion(q[4 * j], q[4 * j + 1], q[4 * j + 2], q[4 * j + 3]);
             }
-        }
-
-        // The window of the last T frames; before T frames have arrived the first frame fills the
-        // older slots (docs/onnx.md, "Windows for context T > 1").
-        void Push(float[] frame)
-        {
-            int t = metadata.Context;
-            if (framesSeen == 0)
-            {
-                for (int s = 0; s < t; ++s) System.Array.Copy(frame, 0, frames, 4 * s, 4);
-            }
-            else
-            {
-                System.Array.Copy(frames, 4, frames, 0, 4 * (t - 1));
-                System.Array.Copy(frame, 0, frames, 4 * (t - 1), 4);
-            }
-            ++framesSeen;
         }
     }
 }

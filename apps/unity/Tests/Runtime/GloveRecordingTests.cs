@@ -55,6 +55,23 @@ namespace HandRetarget.Tests
             Assert.AreEqual(0.3, r.Duration, 1e-12);
         }
 
+        [Test]
+        public void ALoopedReplayHoldsTheLastRowOneIntervalThenStartsAgain()
+        {
+            GloveRecording r = GloveRecording.Parse("TimeStamp,ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n" +
+                                                    "5,0,0,0,0\n5.1,1,1,1,1\n5.2,2,2,2,2\n", "loop.csv");
+            Assert.AreEqual(0.3, r.LoopPeriod, 1e-12);  // 0.2 s of rows + their 0.1 s spacing
+            Assert.AreEqual(2, r.PlaybackRow(0.25, true));
+            Assert.AreEqual(0, r.PlaybackRow(0.3001, true));
+            Assert.AreEqual(1, r.PlaybackRow(0.3 + 0.15, true));
+            Assert.AreEqual(2, r.PlaybackRow(0.3001, false));  // without loop: the last row stays
+            Assert.AreEqual(0, r.PlaybackRow(-1, true));
+
+            GloveRecording one = GloveRecording.Parse("ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n1,2,3,4\n", "one.csv");
+            Assert.AreEqual(GloveRecording.DefaultRowInterval, one.LoopPeriod, 1e-12);
+            Assert.AreEqual(0, one.PlaybackRow(7.77, true));
+        }
+
         [TestCase("ThumbClosure,IndexClosure,MiddleClosure\n1,2,3\n", "r.csv: line 1: no 'ThumbAbduction' column")]
         [TestCase("ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction,ThumbClosure\n1,2,3,4,5\n", "r.csv: line 1: column 'ThumbClosure' appears twice (columns 1 and 5)")]
         [TestCase("ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n1,2,3,4\n1,2,3\n", "r.csv: line 3: 3 cells, the header has 4")]
