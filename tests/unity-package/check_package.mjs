@@ -2,20 +2,23 @@
 // Checks the Unity package (apps/unity) without Unity. One check per invocation (a ctest each):
 //
 //   metas       every file and folder (but '~' folders and dot files) has one .meta, no .meta is
-//               orphaned, every GUID is 32 hex digits and unique (scripts/unity-metas.mjs)
+//               orphaned, every GUID is 32 hex digits and unique (scripts/unity-metas.mjs); and
+//               the same check finds each kind of defect planted in a copy of the package
 //   schemas     package.json and every .asmdef against tests/unity-package/schemas (Ajv); the
 //               schemas themselves must refuse a set of known-bad manifests
-//   layout      sample paths exist (each with a README.md), the version equals CMakeLists.txt's,
-//               every .cs belongs to an assembly, every asmdef reference resolves
+//   layout      sample paths exist (each with a README.md), the version equals CMakeLists.txt's
+//               and the README's install lines, every .cs belongs to an assembly, every asmdef
+//               reference resolves
 //   assemblies  each assembly compiled ALONE with mcs at -langversion 7.2 (C# that Unity 2020.2's
 //               C# 8 compiler accepts), against only what its asmdef references: the package's
 //               own assemblies, built first, and the stand-ins in tests/unity for UnityEngine,
 //               UnityEditor (Editor assemblies only), XR Hands and Inference Engine; the core,
 //               noEngineReferences, against no UnityEngine at all
-//   nunit       the assemblies, then Tests/Runtime and Tests/Editor run by NUnit 2.6's console
-//               runner under Mono (the tests use only NUnit API common to 2.6 and Unity's 3.5)
+//   nunit       the test assemblies (and what they reference) compiled as above, then run by
+//               NUnit 2.6's console runner under Mono (the tests use only NUnit API common to
+//               2.6 and Unity's 3.5)
 //   tarball     scripts/package-unity.sh's tarball unpacks to exactly the package's files
-//               (.meta included) under package/, byte for byte
+//               (.meta included) under package/, byte for byte, the same bytes on a second run
 //
 // usage: node check_package.mjs CHECK SOURCE_DIR WORK_DIR
 // Exit 77 with "SKIPPED: ..." when a tool it needs (mcs, mono, nunit-console, ajv) is missing.
