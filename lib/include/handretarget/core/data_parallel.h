@@ -43,7 +43,7 @@ class DataParallelStep {
     kWhole,   // every step runs whole (a loss that is not a mean over rows)
     // Shards without exchanges; a model whose shards exchange (BatchNorm) runs whole from its
     // second step on: barrier-coupled shards measured slower than the whole step's claimed op
-    // parts on a busy machine (docs/performance.md, "Data-parallel steps").
+    // parts on a busy machine (docs/performance.md, "FCNN training").
     kAuto,
     kAlways,  // shards, exchanges or not
   };

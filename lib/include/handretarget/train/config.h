@@ -44,8 +44,9 @@ inline constexpr EnumName<SplitMode> kConfigSplitNames[] = {{SplitMode::kRandom,
 // training.threads when a config does not set it: the hardware's threads
 // (std::thread::hardware_concurrency), at most kDefaultTrainingThreadsCap, at least 1. The cap is
 // the most cores measured (a 2-vCPU machine; docs/performance.md has the figures, including that
-// two threads lose on a machine whose cores are busy with other work). Training steps are
-// bit-identical for any thread count (tested for 1 and 2).
+// two threads lose on a machine whose cores are busy with other work). Training is deterministic
+// for a seed and thread count; one and two threads differ by float rounding where a step runs as
+// data-parallel shards (docs/architecture.md, Determinism).
 inline constexpr int kDefaultTrainingThreadsCap = 2;
 int default_training_threads();
 
