@@ -1,5 +1,6 @@
-// One training epoch on 10,000 rows at batch 64 (issue 6's training rows): the published FCNN and
-// the published Transformer (context 1 and 4) on the 3-finger euler-sincos targets (40 outputs).
+// One training epoch on 10,000 rows at batch 64 (the training rows of docs/performance.md's
+// table): the published FCNN and the published Transformer (context 1 and 4) on the 3-finger
+// euler-sincos targets (40 outputs).
 //
 // The loop is the trainer's inner loop (lib/src/train/epoch_loop.cpp): shuffle, gather a batch,
 // forward, weighted MSE (sin columns weighted 2) and backward as one data-parallel step, Adam

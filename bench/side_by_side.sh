@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 6's table, side by side on one machine and one data file: the PyTorch reference
+# docs/performance.md's table, side by side on one machine and one data file: the PyTorch reference
 # (../shared/anchors) and handretarget, with the ratio PyTorch / ours for every row.
 #
 #   bench/side_by_side.sh [BUILD_DIR] [DATA_CSV]

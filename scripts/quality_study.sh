@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The quality levers of issue 20, measured by file (docs/results.md, "Quality levers"): train the
+# The quality levers, measured by file (docs/results.md, "Quality levers"): train the
 # Transformer with 6D rotation targets on hand_dataset_3_fingers.csv, test on every row of
 # hand_dataset_4.csv and of hand_dataset_5.csv (each file on its own, and both pooled), several
 # seeds, one variant of the config per lever; then ensembles of the seeds of a variant (the

@@ -1,4 +1,4 @@
-// Figures of the One Euro smoothing study (docs/prediction.md, issue 16); node, no npm packages.
+// Figures of the One Euro smoothing study (docs/prediction.md); node, no npm packages.
 //
 // usage: node scripts/smoothing_study.mjs RECORDED.csv PREDICTED.csv [PREDICTED.csv ...]
 // Per file, over every joint (3 Euler columns, Unity R = Ry Rx Rz):

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The smoothing figures of docs/prediction.md (issue 16): a model's predictions on the real
+# The smoothing figures of docs/prediction.md: a model's predictions on the real
 # recordings it was not trained on, without and with the One Euro filter at several settings;
 # jitter, lag and geodesic error per setting (scripts/smoothing_study.mjs, node), beside the recorded
 # data's own jitter. The recordings have no TimeStamp column: csv --smooth runs on the 20 Hz clock.

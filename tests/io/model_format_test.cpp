@@ -1,5 +1,5 @@
-// Model file format version 2 (issue 17 item 5): a file CRC-32 over bytes 16..end covers the
-// header too, so no single-bit flip anywhere in a file loads. Version 1 files (header
+// Model file format version 2: a file CRC-32 over bytes 16..end covers the header too, so no
+// single-bit flip anywhere in a file loads. Version 1 files (header
 // unprotected) still load and say so; tests/io/fixtures/fcnn_v1.hrm is one, written by the
 // version-1 writer (tests/io/fixtures/README.md).
 #include <cstdint>
@@ -124,8 +124,8 @@ TEST_CASE("a version-1 file still loads, reported as having an unprotected heade
 }
 
 TEST_CASE("in a version-1 file header flips can load: what version 2 fixes", "[io][model-file][format]") {
-  // The weakness issue 17 item 5 reported (47 of 200 flips loaded there): the version-1
-  // checksum covers the data only, so flips in the header's digits and spaces go unnoticed.
+  // The weakness version 2 removes: the version-1 checksum covers the data only, so flips in
+  // the header's digits and spaces go unnoticed (docs/model-format.md, Version 1).
   // The same flips as the version-2 test above; `-s` shows how many loaded.
   const std::string v1 = v1_fixture();
   CHECK(loaded_after_flips(v1, 0, v1.size(), 200, 17) > 0);

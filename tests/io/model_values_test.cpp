@@ -1,5 +1,5 @@
-// The model loader refuses files whose values make replies NaN or Inf (issue 17 item 4): every
-// header number prediction reads must be finite in float32, BatchNorm running variances >= 0.
+// The model loader refuses files whose values make replies NaN or Inf: every header number
+// prediction reads must be finite in float32, BatchNorm running variances >= 0.
 // The files are crafted by loading a trained model's file, altering its header or tensors and
 // writing it again with the library's own container writer (so the checksums are right).
 #include <algorithm>

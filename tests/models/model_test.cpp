@@ -79,7 +79,7 @@ TEST_CASE("parameter counts agree with the built models and the published figure
 
 TEST_CASE("model sizes: out-of-range widths and over-budget models fail before allocating", "[models]") {
   const ModelIo io = io_42();
-  // Issue 17: this ended in a bare std::bad_alloc.
+  // Unchecked, this width ends in a bare std::bad_alloc.
   CHECK_THROWS_WITH(make_model({{"type", "fcnn"}, {"hidden", {100000000}}, {"between", {"none"}}}, io, 0),
                     Catch::Contains("model.hidden") && Catch::Contains("each in 1..65536"));
   // Within the width limit but 4.3 billion parameters: refused by the count, nothing allocated.

@@ -362,11 +362,11 @@ TEST_CASE("S10: 64 concurrent clients each get their own correct replies", "[ser
   for (const auto& r : rtts) all.insert(all.end(), r.begin(), r.end());
   std::sort(all.begin(), all.end());
   INFO("64-client loopback p99 " << p99(all) << " us");
-  // A stall gate, not a latency figure (docs/prediction.md has those): 64 client threads share two
-  // CI cores with the rest of ctest, which measured 85 ms p99 at load average 13. A server that
-  // blocked on one client would take seconds (the shared server's send timeout is 1 s). Under
-  // Wine every socket wait of every process is a request to the one wineserver process: 0.74 to
-  // 1.1 s p99 measured there at load average 8, every reply correct (docs/windows.md).
+  // A stall gate, not a latency figure (docs/performance.md has those): 64 client threads share
+  // the cores with the rest of ctest, which puts p99 in the tens of milliseconds on a loaded
+  // 2-core machine. A server that blocked on one client would take seconds (the shared server's
+  // send timeout is 1 s). Under Wine every socket wait of every process is a request to the one
+  // wineserver process, which puts p99 near a second with every reply correct (docs/windows.md).
   CHECK(p99(all) < (running_under_wine() ? 2.5e6 : 250000.0));
   CHECK(other.ok());
 }

@@ -35,8 +35,9 @@ std::string error_of(const Json& j) {
 
 }  // namespace
 
-TEST_CASE("config: the values of issue 17 are refused with the key and the range", "[train][config]") {
-  // Each started 31,900 threads, wrapped, truncated, or failed much later with a misleading message.
+TEST_CASE("config: out-of-range training values are refused with the key and the range", "[train][config]") {
+  // Unchecked, each would start 31,900 threads, wrap, truncate, or fail much later with a
+  // misleading message.
   CHECK_THAT(error_of(with("training", "threads", 100000)),
              Catch::Equals("c.json.training.threads: expected an integer in 1..256, got 100000"));
   CHECK_THAT(error_of(with("training", "epochs", 3e9)),

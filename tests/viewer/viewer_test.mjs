@@ -1,4 +1,5 @@
-// The checks of issue 15 on the page viewer_test.sh wrote, in headless chromium (software WebGL):
+// The viewer's checks (docs/viewer.md) on the page viewer_test.sh wrote, in headless chromium
+// (software WebGL):
 //   node viewer_test.mjs WORK VIEWER_SRC PREDICT FK_TOOL
 // Every failure is listed; exit 1 if there was one. Screenshots go to WORK/open.png, WORK/fist.png.
 import { execFileSync } from 'node:child_process';

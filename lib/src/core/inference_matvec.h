@@ -77,8 +77,7 @@ class PackedArena {
     Index total = 0;
     for (const PackedDense* l : layers) total += l->weight_floats();
     // Start on a 64-byte boundary ourselves: Eigen aligns to 16 bytes only in a build for
-    // baseline x86-64, and an AVX-512 kernel's panel loads then straddle cache lines (the
-    // default build's FCNN plan took 6.3 us against the native build's 3.8 us for that alone).
+    // baseline x86-64, and an AVX-512 kernel's panel loads would then straddle cache lines.
     buf_.resize(total + kPanel);
     const auto misaligned = reinterpret_cast<std::uintptr_t>(buf_.data()) % 64;
     float* base = buf_.data() + (misaligned == 0 ? 0 : (64 - misaligned) / sizeof(float));
