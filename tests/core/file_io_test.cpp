@@ -9,6 +9,8 @@
 #include <unistd.h>
 #endif
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -17,6 +19,9 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/file_io.h"
 #include "support/scratch_dir.h"
+#ifndef _WIN32
+#include "support/special_files.h"
+#endif
 
 using namespace handretarget;
 namespace fs = std::filesystem;
@@ -99,10 +104,10 @@ TEST_CASE("file io: the written file has the usual permissions and replaces the 
 
 TEST_CASE("file io: a failed write leaves no temporary and the old file intact", "[core][file_io]") {
   TempDir d("failed");
-  // The target is a directory: the rename fails after the temporary was written.
+  // The target is a directory: refused before a temporary is made.
   fs::create_directories(d.dir / "out");
   CHECK_THROWS_WITH(write_file_atomically((d.dir / "out").string(), "x"),
-                    (d.dir / "out").string() + ": is a directory; cannot replace it with a file");
+                    (d.dir / "out").string() + ": is a directory, not a regular file; refusing to replace it");
   CHECK(others(d.dir, {"out"}).empty());
   // A directory that does not exist: no temporary can be created.
   CHECK_THROWS_WITH(write_file_atomically((d.dir / "missing" / "m.json").string(), "x"),
@@ -148,3 +153,111 @@ TEST_CASE("file io: reading a directory or a missing file names the path and the
   write_file_atomically((d.dir / "empty").string(), "");
   CHECK(read_file((d.dir / "empty").string()).empty());
 }
+
+#ifndef _WIN32  // FIFOs, device nodes and Unix sockets are POSIX
+
+TEST_CASE("file io: an existing FIFO, device node, socket or directory is never replaced", "[core][file_io]") {
+  TempDir d("special");
+  struct Kind {
+    std::string name, message, kind;
+  };
+  std::vector<Kind> kinds;
+  test::make_fifo((d.dir / "fifo").string());
+  kinds.push_back({"fifo", "is a FIFO", "fifo"});
+  if (test::make_null_device((d.dir / "null").string())) {
+    kinds.push_back({"null", "is a character device", "char"});
+  } else {
+    WARN("SKIPPED: device node case: mknod is not permitted here");
+  }
+  test::make_socket_file((d.dir / "sock").string());
+  kinds.push_back({"sock", "is a socket", "socket"});
+  fs::create_directories(d.dir / "dir");
+  kinds.push_back({"dir", "is a directory", "dir"});
+  // A symlink to one is the same: rename would replace the link, but what it points to decides.
+  fs::create_symlink(d.dir / "fifo", d.dir / "link");
+  kinds.push_back({"link", "is a FIFO", "symlink"});
+  std::vector<std::string> names;
+  for (const Kind& k : kinds) {
+    const std::string path = (d.dir / k.name).string();
+    INFO(path);
+    CHECK_THROWS_AS(write_file_atomically(path, "x"), IoError);
+    CHECK_THROWS_WITH(write_file_atomically(path, "x"),
+                      path + ": " + k.message + ", not a regular file; refusing to replace it");
+    CHECK(test::kind_of(path) == k.kind);
+    CHECK(non_regular_kind(path) == k.message.substr(3));
+    names.push_back(k.name);
+  }
+  CHECK(others(d.dir, names).empty());  // no temporary left
+  // A regular file, a symlink to one and a missing path are written as before.
+  write_file_atomically((d.dir / "file").string(), "old");
+  CHECK(non_regular_kind((d.dir / "file").string()).empty());
+  CHECK(non_regular_kind((d.dir / "missing").string()).empty());
+  write_file_atomically((d.dir / "file").string(), "new");
+  CHECK(bytes_of(d.dir / "file") == "new");
+}
+
+TEST_CASE("file io: bounded reads stop at the first byte past the limit, from files, devices and pipes",
+          "[core][file_io]") {
+  TempDir d("bounded");
+  const ReadLimit config{"a config file", 1 << 20, 0};
+  const ReadLimit csv{"a CSV file", 8 << 20, 1000};
+  const auto t0 = std::chrono::steady_clock::now();
+  // /dev/zero: endless, and one endless line.
+  CHECK_THROWS_WITH(read_file("/dev/zero", config),
+                    "/dev/zero: more than 1 MiB (1048576 bytes), the limit for a config file");
+  CHECK_THROWS_WITH(read_file("/dev/zero", csv),
+                    "/dev/zero: line 1 is longer than 1000 bytes, the limit for a line of a CSV file");
+  // Exactly at each limit is fine; one byte more is not.
+  const std::string at = (d.dir / "at").string();
+  write_file_atomically(at, std::string(1 << 20, 'a'));
+  CHECK(read_file(at, config).size() == (1u << 20));
+  write_file_atomically(at, std::string((1 << 20) + 1, 'a'));
+  CHECK_THROWS_WITH(read_file(at, config), at + ": more than 1 MiB (1048576 bytes), the limit for a config file");
+  write_file_atomically(at, "a\n" + std::string(1000, 'b') + "\nc\n" + std::string(1000, 'd'));
+  CHECK(read_file(at, csv).size() == 2005);
+  write_file_atomically(at, "a\n" + std::string(1000, 'b') + "\nc\n" + std::string(1001, 'd') + "\ne\n");
+  CHECK_THROWS_WITH(read_file(at, csv), at + ": line 4 is longer than 1000 bytes, the limit for a line of a CSV file");
+  // Lines are counted across the reader's 1 MiB chunks: a long line straddling the boundary.
+  std::string lines;
+  while (lines.size() < (1u << 20) - 500) lines += "0.25,0.5\n";
+  const long line_no = static_cast<long>(std::count(lines.begin(), lines.end(), '\n')) + 1;
+  write_file_atomically(at, lines + std::string(1000, 'x') + "\n" + std::string(1000, 'x'));
+  CHECK(read_file(at, csv).size() == lines.size() + 2001);
+  write_file_atomically(at, lines + std::string(1001, 'y') + "\n");
+  CHECK_THROWS_WITH(read_file(at, csv), at + ": line " + std::to_string(line_no) +
+                                            " is longer than 1000 bytes, the limit for a line of a CSV file");
+  // A pipe (a FIFO fed by a thread) that would never end: stopped at the limit, and the writer
+  // sees its reader go away.
+  const std::string fifo = (d.dir / "fifo").string();
+  test::make_fifo(fifo);
+  {
+    std::uint64_t offered = 0;
+    test::FifoWriter w(fifo, [&offered] {
+      offered += 4096;
+      return offered > (64u << 20) ? std::string() : std::string(4096, '7') + "\n";
+    });
+    CHECK_THROWS_WITH(read_file(fifo, config), fifo + ": more than 1 MiB (1048576 bytes), the limit for a config file");
+    w.join();
+    CHECK(w.reader_closed());
+    CHECK(w.written() < (4u << 20));
+  }
+  // A pipe within the limits reads whole, once.
+  {
+    test::FifoWriter w(fifo, test::FifoWriter::once("a,b\n1,2\n"));
+    CHECK(read_file(fifo, csv) == "a,b\n1,2\n");
+  }
+  // FileReader: pieces of a pipe in order, short only at its end.
+  {
+    test::FifoWriter w(fifo, test::FifoWriter::once("HRTMODEL and the rest"));
+    FileReader r(fifo);
+    std::string got;
+    CHECK(r.read(got, 8) == 8);
+    CHECK(got == "HRTMODEL");
+    CHECK(r.read(got, 100) == 13);
+    CHECK(got == "HRTMODEL and the rest");
+    CHECK(r.read(got, 100) == 0);
+  }
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 2.0);
+}
+
+#endif

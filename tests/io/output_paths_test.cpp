@@ -14,6 +14,9 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/io/output_paths.h"
 #include "support/scratch_dir.h"
+#ifndef _WIN32
+#include "support/special_files.h"
+#endif
 
 using namespace handretarget;
 namespace fs = std::filesystem;
@@ -168,3 +171,29 @@ TEST_CASE("output locations: a missing, non-directory or unwritable place is ref
   if (::geteuid() != 0) fs::permissions(ro, fs::perms::owner_all);
 #endif
 }
+
+#ifndef _WIN32  // FIFOs, device nodes and Unix sockets are POSIX
+
+TEST_CASE("output locations: an existing FIFO, device node or socket is refused, naming the option", "[io][paths]") {
+  ScratchDir d("special");
+  test::make_fifo("out.fifo");
+  CHECK_THROWS_AS(check_output_file({"--metrics", "out.fifo"}), IoError);
+  CHECK_THROWS_WITH(check_output_file({"--metrics", "out.fifo"}),
+                    "--metrics out.fifo: is a FIFO, not a regular file; refusing to replace it: give a file path");
+  test::make_socket_file("out.sock");
+  CHECK_THROWS_WITH(check_output_file({"--out", "out.sock"}),
+                    "--out out.sock: is a socket, not a regular file; refusing to replace it: give a file path");
+  if (test::make_null_device("null")) {
+    CHECK_THROWS_WITH(check_output_file({"--metrics", "null"}),
+                      "--metrics null: is a character device, not a regular file; refusing to replace it: give a "
+                      "file path");
+  } else {
+    WARN("SKIPPED: device node case: mknod is not permitted here");
+  }
+  // Through a symlink, what it points to decides.
+  fs::create_symlink("out.fifo", "link");
+  CHECK_THROWS_WITH(check_output_file({"--out", "link"}), Catch::StartsWith("--out link: is a FIFO"));
+  CHECK(test::kind_of("out.fifo") == "fifo");
+}
+
+#endif

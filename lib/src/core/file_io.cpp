@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <system_error>
 
 #include "handretarget/core/errors.h"
@@ -58,6 +59,7 @@ std::string temporary_name(const std::string& path, unsigned long pid) {
 }
 
 constexpr int kCreateAttempts = 16;
+constexpr std::size_t kReadChunk = 1 << 20;
 
 #ifdef _WIN32
 
@@ -120,6 +122,63 @@ void sync_directory(const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+// "1 MiB (1048576 bytes)", "1000 bytes".
+std::string size_text(std::uint64_t n) {
+  const auto unit = [&](std::uint64_t u, const char* name) { return std::to_string(n / u) + " " + name; };
+  std::string s;
+  if (n >= (1ull << 30) && n % (1ull << 30) == 0) s = unit(1ull << 30, "GiB");
+  else if (n >= (1ull << 20) && n % (1ull << 20) == 0) s = unit(1ull << 20, "MiB");
+  else if (n >= (1ull << 10) && n % (1ull << 10) == 0) s = unit(1ull << 10, "KiB");
+  return s.empty() ? std::to_string(n) + " bytes" : s + " (" + std::to_string(n) + " bytes)";
+}
+
+void refuse_non_regular(const std::string& path) {
+  if (const std::string kind = non_regular_kind(path); !kind.empty()) {
+    throw IoError(path + ": is " + kind + ", not a regular file; refusing to replace it");
+  }
+}
+
+}  // namespace
+
+std::string read_file(const std::string& path) {
+  return read_file(path, ReadLimit{"a file", std::numeric_limits<std::uint64_t>::max(), 0});
+}
+
+std::string read_file(const std::string& path, const ReadLimit& limit) {
+  FileReader reader(path);
+  std::string data;
+  std::uint64_t line = 1, line_bytes = 0;
+  for (;;) {
+    const std::size_t before = data.size();
+    // One byte past the limit is enough to know it is exceeded.
+    const std::uint64_t room = limit.max_bytes - std::min<std::uint64_t>(limit.max_bytes, before);
+    const std::uint64_t want = std::min<std::uint64_t>(kReadChunk, room == std::numeric_limits<std::uint64_t>::max() ? room : room + 1);
+    const std::size_t got = reader.read(data, want);
+    if (limit.max_line_bytes > 0) {
+      const char* p = data.data() + before;
+      const char* const end = data.data() + data.size();
+      while (p < end) {
+        const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+        line_bytes += static_cast<std::uint64_t>((nl != nullptr ? nl : end) - p);
+        if (line_bytes > limit.max_line_bytes) {
+          throw IoError(path + ": line " + std::to_string(line) + " is longer than " + size_text(limit.max_line_bytes) +
+                        ", the limit for a line of " + limit.what);
+        }
+        if (nl == nullptr) break;
+        ++line;
+        line_bytes = 0;
+        p = nl + 1;
+      }
+    }
+    if (data.size() > limit.max_bytes) {
+      throw IoError(path + ": more than " + size_text(limit.max_bytes) + ", the limit for " + limit.what);
+    }
+    if (got < want) return data;
+  }
+}
+
 std::string temporary_prefix(const std::string& path) {
   std::string prefix(1, '.');  // not "." + name: GCC 12's -Wrestrict false positive (bug 105329)
   prefix += split_path(path).second;
@@ -129,7 +188,7 @@ std::string temporary_prefix(const std::string& path) {
 
 #ifdef _WIN32
 
-std::string read_file(const std::string& path) {
+FileReader::FileReader(const std::string& path) : path_(path) {
   const std::wstring wpath = widen(path);
   const DWORD attributes = GetFileAttributesW(wpath.c_str());
   if (attributes != INVALID_FILE_ATTRIBUTES && (attributes & FILE_ATTRIBUTE_DIRECTORY)) {
@@ -137,19 +196,42 @@ std::string read_file(const std::string& path) {
   }
   std::FILE* f = _wfopen(wpath.c_str(), L"rb");
   if (f == nullptr) throw IoError(path + ": cannot open (" + std::strerror(errno) + ")");
-  std::string data;
-  char buf[1 << 16];
-  std::size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, f)) > 0) data.append(buf, got);
-  const bool failed = std::ferror(f) != 0;
-  const int err = errno;
-  std::fclose(f);
-  if (failed) throw IoError(path + ": read failed (" + std::strerror(err) + ")");
-  return data;
+  handle_ = f;
+}
+
+FileReader::~FileReader() {
+  if (handle_ != nullptr) std::fclose(static_cast<std::FILE*>(handle_));
+}
+
+std::size_t FileReader::read(std::string& out, std::uint64_t n) {
+  std::size_t total = 0;
+  while (n > 0) {
+    const std::size_t chunk = static_cast<std::size_t>(std::min<std::uint64_t>(n, kReadChunk));
+    const std::size_t at = out.size();
+    out.resize(at + chunk);
+    const std::size_t got = std::fread(out.data() + at, 1, chunk, static_cast<std::FILE*>(handle_));
+    out.resize(at + got);
+    total += got;
+    n -= got;
+    if (got < chunk) {
+      if (std::ferror(static_cast<std::FILE*>(handle_)) != 0) {
+        throw IoError(path_ + ": read failed (" + std::strerror(errno) + ")");
+      }
+      break;
+    }
+  }
+  return total;
+}
+
+std::string non_regular_kind(const std::string& path) {
+  const DWORD attributes = GetFileAttributesW(widen(path).c_str());
+  if (attributes != INVALID_FILE_ATTRIBUTES && (attributes & FILE_ATTRIBUTE_DIRECTORY)) return "a directory";
+  return std::string();
 }
 
 void write_file_atomically(const std::string& path, std::string_view bytes) {
   const std::wstring wpath = widen(path);
+  refuse_non_regular(path);
   Temporary tmp;
   std::string tmp_name;
   for (int attempt = 0; tmp.handle == INVALID_HANDLE_VALUE; ++attempt) {
@@ -179,6 +261,7 @@ void write_file_atomically(const std::string& path, std::string_view bytes) {
   const HANDLE h = tmp.handle;
   tmp.handle = INVALID_HANDLE_VALUE;
   if (!CloseHandle(h)) throw IoError(path + ": closing " + tmp_name + " failed (" + os_error(GetLastError()) + ")");
+  refuse_non_regular(path);
   // Windows refuses to replace a file another process or thread is replacing or has open
   // without FILE_SHARE_DELETE (ERROR_ACCESS_DENIED / ERROR_SHARING_VIOLATION): such a moment
   // passes, so retry for about a second before giving up.
@@ -213,35 +296,53 @@ std::string directory_write_error(const std::string& dir) {
 
 #else
 
-std::string read_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw IoError(path + ": cannot open (" + os_error(errno) + ")");
+FileReader::FileReader(const std::string& path) : path_(path) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw IoError(path + ": cannot open (" + os_error(errno) + ")");
   struct stat st {};
-  std::string data;
-  int err = 0;
-  if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
-    ::close(fd);
+  if (::fstat(fd_, &st) == 0 && S_ISDIR(st.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
     throw IoError(path + ": is a directory, not a file");
   }
-  if (S_ISREG(st.st_mode) && st.st_size > 0) data.reserve(static_cast<std::size_t>(st.st_size));
-  char buf[1 << 16];
-  for (;;) {
-    const ssize_t got = ::read(fd, buf, sizeof buf);
-    if (got > 0) {
-      data.append(buf, static_cast<std::size_t>(got));
-    } else if (got == 0) {
-      break;
-    } else if (errno != EINTR) {
-      err = errno;
-      break;
+}
+
+FileReader::~FileReader() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::size_t FileReader::read(std::string& out, std::uint64_t n) {
+  std::size_t total = 0;
+  while (n > 0) {
+    const std::size_t chunk = static_cast<std::size_t>(std::min<std::uint64_t>(n, kReadChunk));
+    const std::size_t at = out.size();
+    out.resize(at + chunk);
+    const ssize_t got = ::read(fd_, out.data() + at, chunk);
+    out.resize(at + static_cast<std::size_t>(std::max<ssize_t>(got, 0)));
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      throw IoError(path_ + ": read failed (" + os_error(errno) + ")");
     }
+    if (got == 0) break;
+    total += static_cast<std::size_t>(got);
+    n -= static_cast<std::uint64_t>(got);
   }
-  ::close(fd);
-  if (err != 0) throw IoError(path + ": read failed (" + os_error(err) + ")");
-  return data;
+  return total;
+}
+
+std::string non_regular_kind(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || S_ISREG(st.st_mode)) return std::string();
+  if (S_ISDIR(st.st_mode)) return "a directory";
+  if (S_ISFIFO(st.st_mode)) return "a FIFO";
+  if (S_ISCHR(st.st_mode)) return "a character device";
+  if (S_ISBLK(st.st_mode)) return "a block device";
+  if (S_ISSOCK(st.st_mode)) return "a socket";
+  return "not a regular file";
 }
 
 void write_file_atomically(const std::string& path, std::string_view bytes) {
+  refuse_non_regular(path);
   Temporary tmp;
   for (int attempt = 0; tmp.fd < 0; ++attempt) {
     tmp.path = temporary_name(path, static_cast<unsigned long>(::getpid()));
@@ -268,6 +369,8 @@ void write_file_atomically(const std::string& path, std::string_view bytes) {
   tmp.fd = -1;
   // close() can report a deferred write error (NFS): the data may not be there.
   if (::close(fd) != 0) throw IoError(path + ": closing " + tmp.path + " failed (" + os_error(errno) + ")");
+  // Again: one may have appeared while the temporary was written (rename(2) would replace it).
+  refuse_non_regular(path);
   if (::rename(tmp.path.c_str(), path.c_str()) != 0) {
     const int err = errno;
     if (err == EISDIR) throw IoError(path + ": is a directory; cannot replace it with a file");

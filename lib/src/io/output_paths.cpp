@@ -43,6 +43,11 @@ void check_output_file(const PathArg& output) {
   if (fs::is_directory(utf8_path(output.path), ec)) {
     throw IoError(output.option + " " + output.path + ": is a directory; give a file path");
   }
+  // A FIFO or a device would be replaced by a regular file (as root, even /dev/null).
+  if (const std::string kind = non_regular_kind(output.path); !kind.empty()) {
+    throw IoError(output.option + " " + output.path + ": is " + kind +
+                  ", not a regular file; refusing to replace it: give a file path");
+  }
   const fs::path dir = utf8_path(output.path).parent_path();
   if (!dir.empty() && !fs::exists(dir, ec)) {
     throw IoError(output.option + " " + output.path + ": directory " + utf8_name(dir) + " does not exist");

@@ -54,7 +54,7 @@ bool glob_match(const char* p, const char* s) {
 
 nlohmann::json read_json(const std::string& path) {
   try {
-    return nlohmann::json::parse(read_file(path));
+    return nlohmann::json::parse(read_file(path, kConfigReadLimit));
   } catch (const nlohmann::json::parse_error& e) {
     throw ConfigError(path + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
   } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
@@ -144,6 +144,11 @@ void check_suite_paths(const SuiteOptions& o, const std::vector<std::string>& fi
   require_distinct_outputs(inputs, outputs);
   check_output_directory({"--out", o.out_dir});
   if (!o.report_dir.empty()) check_output_directory({"--report", o.report_dir});
+  // Outputs that exist already (a rerun): none may be a FIFO, a device or a directory.
+  std::error_code ec;
+  for (const PathArg& out : outputs) {
+    if (fs::exists(fs::symlink_status(out.path, ec))) check_output_file(out);
+  }
 }
 
 }  // namespace

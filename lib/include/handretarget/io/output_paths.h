@@ -27,7 +27,8 @@ bool same_file(const std::string& a, const std::string& b);
 void require_distinct_outputs(const std::vector<PathArg>& inputs, const std::vector<PathArg>& outputs);
 
 // Checks, before any work, that the file output.path can be written at the end: it is not a
-// directory, and its directory exists, is a directory and is writable. IoError naming the
+// directory, a FIFO, a device node or a socket (which the final rename would replace), and its
+// directory exists, is a directory and is writable. IoError naming the
 // option otherwise ("--metrics out/m.json: directory out does not exist").
 void check_output_file(const PathArg& output);
 
