@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 
@@ -10,6 +11,10 @@
 #include "handretarget/io/sha256.h"
 #include "handretarget/io/trained_model.h"
 #include "handretarget/train/trainer.h"
+#include "support/scratch_dir.h"
+#ifndef _WIN32
+#include "support/special_files.h"
+#endif
 
 using namespace handretarget;
 
@@ -153,3 +158,47 @@ TEST_CASE("a header nested too deeply is refused before anything recurses into i
   ok.append(reinterpret_cast<const char*>(&m), 8);
   CHECK_NOTHROW(parse_model_file(with_file_crc(ok + quoted), "quoted.hrm"));
 }
+
+#ifndef _WIN32  // FIFOs and /dev/zero are POSIX
+
+TEST_CASE("model files are read no further than their prefix allows: /dev/zero and pipes", "[io][model_file]") {
+  test::ScratchDir d("model-read");
+  const auto t0 = std::chrono::steady_clock::now();
+  // No magic: nothing past the 24-byte prefix is read.
+  CHECK_THROWS_WITH(load_trained_model("/dev/zero"),
+                    "/dev/zero: bytes 0-7: wrong magic, expected \"HRTMODEL\" (not a handretarget model file)");
+  CHECK(read_model_file("/dev/zero").size() == 24);
+  // A pipe with the magic and a header length over the cap, then zeros forever: refused after the
+  // prefix, naming the cap.
+  const std::string fifo = d / "m.fifo";
+  test::make_fifo(fifo);
+  {
+    std::string prefix = small_file().substr(0, 24);
+    set_u64(prefix, 16, kMaxHeaderBytes + 1);
+    int chunks = 0;
+    test::FifoWriter w(fifo, [&]() { return chunks++ == 0 ? prefix : chunks > 4096 ? std::string() : std::string(1 << 16, '\0'); });
+    CHECK_THROWS_WITH(load_trained_model(fifo), fifo + ": byte 16: header length " +
+                                                    std::to_string(kMaxHeaderBytes + 1) + " exceeds the cap of " +
+                                                    std::to_string(kMaxHeaderBytes) + " bytes");
+    w.join();
+    CHECK(w.written() < (8u << 20));
+  }
+  // A whole model through a pipe loads like the file, with the same bytes.
+  const std::string file = d / "m.hrm";
+  TrainConfig c = TrainConfig::from_json({{"model", {{"type", "fcnn"}, {"hidden", {8}}}},
+                                          {"training", {{"epochs", 1}, {"batch_size", 64}}}},
+                                         "t");
+  save_trained_model(file, train_model(c, {synthesize({.fingers = 3, .rows = 200, .seed = 1})}, {}, {}).model);
+  const std::string bytes = read_file(file);
+  {
+    test::FifoWriter w(fifo, test::FifoWriter::once(bytes));
+    CHECK(read_model_file(fifo) == bytes);
+  }
+  {
+    test::FifoWriter w(fifo, test::FifoWriter::once(bytes));
+    CHECK(load_trained_model(fifo).summary() == load_trained_model(file).summary());
+  }
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 2.0);
+}
+
+#endif

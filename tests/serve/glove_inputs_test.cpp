@@ -67,3 +67,13 @@ TEST_CASE("glove inputs: CR-only line endings and long cells give short one-line
     CHECK_THAT(e.what(), Catch::EndsWith("got \"1\\r\\x01\""));
   }
 }
+
+#ifndef _WIN32  // /dev/zero is POSIX
+
+TEST_CASE("glove inputs: /dev/zero is refused at the CSV line limit, naming the file", "[serve][csv]") {
+  CHECK_THROWS_AS(read_glove_inputs("/dev/zero"), IoError);
+  CHECK_THROWS_WITH(read_glove_inputs("/dev/zero"),
+                    "/dev/zero: line 1 is longer than 64 KiB (65536 bytes), the limit for a line of a CSV file");
+}
+
+#endif

@@ -2,6 +2,10 @@
 // truncated, and the error names the key and the accepted range.
 #include <catch2/catch.hpp>
 
+#ifndef _WIN32
+#include <unistd.h>
+#endif
+
 #include <algorithm>
 #include <filesystem>
 #include <functional>
@@ -142,3 +146,19 @@ TEST_CASE("training.threads defaults to the hardware's threads, capped", "[train
   CHECK(TrainConfig::from_json(nlohmann::json::object(), "c.json").threads == want);
   CHECK(TrainConfig::from_json({{"training", {{"threads", 1}}}}, "c.json").threads == 1);
 }
+
+#ifndef _WIN32  // /dev/zero is POSIX
+
+TEST_CASE("config: /dev/zero or a config over 1 MiB is refused as it is read, naming the limit", "[train][config]") {
+  CHECK_THROWS_AS(TrainConfig::from_file("/dev/zero"), IoError);
+  CHECK_THROWS_WITH(TrainConfig::from_file("/dev/zero"),
+                    "/dev/zero: more than 1 MiB (1048576 bytes), the limit for a config file");
+  const std::string path = (std::filesystem::temp_directory_path() / ("hr-big-config-" + std::to_string(::getpid()) + ".json")).string();
+  {
+    std::ofstream(path) << "{\"seed\": 1" << std::string((1 << 20), ' ') << "}";
+  }
+  CHECK_THROWS_WITH(TrainConfig::from_file(path), path + ": more than 1 MiB (1048576 bytes), the limit for a config file");
+  std::filesystem::remove(path);
+}
+
+#endif

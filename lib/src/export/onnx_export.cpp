@@ -7,6 +7,8 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/data/rotation.h"
 #include "handretarget/io/atomic_file.h"
+#include "handretarget/io/model_file.h"
+#include "handretarget/io/output_paths.h"
 #include "handretarget/io/sha256.h"
 
 namespace handretarget {
@@ -150,7 +152,8 @@ OnnxExport export_onnx_file(const std::string& model_path, const std::string& ou
     throw ConfigError("--out " + out_path + " is the model file " + model_path +
                       " itself; choose another output path");
   }
-  const std::string bytes = read_file(model_path);
+  check_output_file({"--out", out_path});
+  const std::string bytes = read_model_file(model_path);
   const TrainedModel m = parse_trained_model(bytes, model_path);
   // The format version is bytes 8..11 (io/model_file.h); the parser has checked it.
   std::uint32_t version = 0;

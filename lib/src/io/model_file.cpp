@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/file_io.h"
 
 namespace handretarget {
 
@@ -221,6 +222,25 @@ ParsedModelFile parse_model_file(std::string_view bytes, const std::string& name
     if (ranges[i].first < ranges[i - 1].second) fail(name, "header.tensors: data ranges overlap");
   }
   return out;
+}
+
+std::string read_model_file(const std::string& path) {
+  FileReader reader(path);
+  std::string bytes;
+  constexpr std::size_t kPrefix = 24;
+  if (reader.read(bytes, kPrefix) < kPrefix || std::memcmp(bytes.data(), kModelMagic, sizeof(kModelMagic)) != 0) {
+    return bytes;
+  }
+  const auto header_len = get_le<std::uint64_t>(bytes, 16);
+  if (header_len > kMaxHeaderBytes) return bytes;
+  if (reader.read(bytes, header_len) < header_len) return bytes;
+  // One byte past the limit tells that it is exceeded.
+  if (reader.read(bytes, kMaxDataBytes + 1) > kMaxDataBytes) {
+    throw ParseError(path + ": more than " + std::to_string(kMaxDataBytes) +
+                     " bytes after the header, the limit for a model file's data section (2^28 float32 "
+                     "parameters and their buffers); not a model file, or a corrupt one");
+  }
+  return bytes;
 }
 
 }  // namespace handretarget

@@ -301,7 +301,7 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
 }
 
 TrainedModel load_trained_model(const std::string& path) {
-  return parse_trained_model(read_file(path), path);
+  return parse_trained_model(read_model_file(path), path);
 }
 
 }  // namespace handretarget

@@ -6,6 +6,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/quote.h"
+#include "handretarget/data/csv.h"
 #include "handretarget/data/hand_layout.h"
 #include "handretarget/io/atomic_file.h"
 
@@ -126,7 +127,7 @@ GloveInputs parse_glove_inputs(const std::string& name, const char* begin, const
 }
 
 GloveInputs read_glove_inputs(const std::string& path) {
-  const std::string bytes = read_file(path);
+  const std::string bytes = read_file(path, kCsvReadLimit);
   return parse_glove_inputs(path, bytes.data(), bytes.data() + bytes.size());
 }
 

@@ -114,7 +114,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
 }
 
 TrainConfig TrainConfig::from_file(const std::string& path) {
-  const std::string text = read_file(path);
+  const std::string text = read_file(path, kConfigReadLimit);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);

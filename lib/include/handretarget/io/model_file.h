@@ -30,6 +30,9 @@ inline constexpr char kModelMagic[8] = {'H', 'R', 'T', 'M', 'O', 'D', 'E', 'L'};
 inline constexpr std::uint32_t kModelFormatVersion = 2;
 inline constexpr std::uint32_t kOldestModelFormatVersion = 1;
 inline constexpr std::uint64_t kMaxHeaderBytes = 100ull << 20;  // as safetensors' reader
+// The largest data section a valid file can have: a network at make_model's limit of 2^28
+// float32 parameters (1 GiB), with 64 MiB for its buffers, the scaler, PCA and autoencoder.
+inline constexpr std::uint64_t kMaxDataBytes = (1ull << 30) + (64ull << 20);
 
 struct NamedMatrix {
   std::string name;
@@ -55,5 +58,13 @@ struct ParsedModelFile {
 ParsedModelFile parse_model_file(std::string_view bytes, const std::string& name);
 
 std::uint32_t crc32(std::string_view bytes);
+
+// The bytes of the model file at path, read in order and never past what the prefix allows:
+// bytes that do not start with the magic, or declare a header over kMaxHeaderBytes, are not
+// read further (parse_model_file then names the problem), and a file longer than its header
+// plus kMaxDataBytes is refused ("<path>: more than ... bytes after the header, the limit for
+// a model file's data section"). So /dev/zero or an endless pipe fails at once. IoError if the
+// file cannot be read; pipes and devices are read like files.
+std::string read_model_file(const std::string& path);
 
 }  // namespace handretarget

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "handretarget/core/file_io.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/data/split.h"
 #include "handretarget/train/augment.h"
@@ -14,6 +15,9 @@
 #include "handretarget/train/synergy_config.h"
 
 namespace handretarget {
+
+// What a config reader reads at most: 1 MiB (the shipped configs are about 1 KiB).
+inline constexpr ReadLimit kConfigReadLimit{"a config file", 1ull << 20, 0};
 
 // Which test rows the outlier filter judges (data.filter_test).
 enum class FilterTest { kAuto, kAlways, kNever };
