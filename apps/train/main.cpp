@@ -17,6 +17,9 @@
 #include "handretarget/data/synthetic.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_checkpoint.h"
+#include "handretarget/io/model_file.h"
+#include "handretarget/io/sha256.h"
+#include "handretarget/io/trained_model.h"
 #include "handretarget/io/output_paths.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/ensemble.h"
@@ -167,6 +170,11 @@ void check_paths(const std::vector<hr::PathArg>& inputs, std::vector<hr::PathArg
   hr::require_distinct_outputs(inputs, outputs);
   for (const auto& f : files) hr::check_output_file(f);
   if (!plots.empty()) hr::check_output_directory({"--plots", plots});
+  // The plots' files where the directory exists: none may be a FIFO or a device.
+  std::error_code ec;
+  for (std::size_t i = files.size(); i < outputs.size(); ++i) {
+    if (fs::exists(fs::symlink_status(hr::utf8_path(outputs[i].path), ec))) hr::check_output_file(outputs[i]);
+  }
 }
 
 void write_plots(const std::string& dir, const nlohmann::json& m) {
@@ -273,7 +281,7 @@ int run_train(const TrainArgs& a) {
   std::string cfg_name = "defaults";
   if (!a.config.empty()) {
     cfg_name = a.config;
-    const std::string text = hr::read_file(cfg_name);
+    const std::string text = hr::read_file(cfg_name, hr::kConfigReadLimit);
     try {
       cfg_json = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
@@ -364,8 +372,12 @@ int run_finetune(FinetuneArgs& a) {
     add_inputs("--data", a.data, inputs);
     check_paths(inputs, {{"--out", a.out}, {"--out", hr::partial_model_path(a.out)}, {"--metrics", a.metrics}}, "");
   }
-  hr::TrainedModel base = hr::load_trained_model(a.model);
+  // Read once: the lineage hashes the bytes loaded, which a pipe could not give twice.
+  const std::string base_bytes = hr::read_model_file(a.model);
+  hr::TrainedModel base = hr::parse_trained_model(base_bytes, a.model);
   hr::require_complete_model(base, a.model, "fine-tune a finished model");
+  a.o.base_sha256 = hr::sha256_hex(base_bytes);
+  a.o.base_bytes = base_bytes.size();
   const auto data = hr::load_recordings(a.data, csv_options(a.csv));
   for (const auto& r : data) {
     for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
@@ -399,7 +411,7 @@ int run_finetune(FinetuneArgs& a) {
 // A line chart of a small numeric table: the first column is x, every other column one series.
 int run_plot(const PlotArgs& a) {
   check_paths({{"--table", a.table}}, {{"--out", a.out}}, "");
-  const std::string text = hr::read_file(a.table);
+  const std::string text = hr::read_file(a.table, hr::kCsvReadLimit);
   std::vector<hr::Series> series;
   std::size_t pos = 0;
   long line = 0;

@@ -1,6 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <clocale>
+#include <fstream>
+#include <iterator>
 #include <cmath>
 #include <string>
 
@@ -8,6 +11,11 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
+#include "handretarget/core/sha256.h"
+#include "support/scratch_dir.h"
+#ifndef _WIN32
+#include "support/special_files.h"
+#endif
 
 using namespace handretarget;
 using namespace handretarget::test;
@@ -406,3 +414,49 @@ TEST_CASE("csv: a directory is not a file", "[data][csv][errors]") {
   CHECK_THROWS_AS(load_recording(dir), IoError);
   CHECK_THROWS_WITH(load_recording(dir), dir + ": is a directory, not a file");
 }
+
+#ifndef _WIN32  // /dev/zero and FIFOs are POSIX
+
+TEST_CASE("csv: /dev/zero and a line longer than 64 KiB are refused as they are read, naming the limit",
+          "[data][csv][errors]") {
+  const auto t0 = std::chrono::steady_clock::now();
+  CHECK_THROWS_AS(load_recording("/dev/zero"), IoError);
+  CHECK_THROWS_WITH(load_recording("/dev/zero"),
+                    "/dev/zero: line 1 is longer than 64 KiB (65536 bytes), the limit for a line of a CSV file");
+  test::ScratchDir d("csv-limits");
+  // A 64 KiB line is read (and then judged by the parser); one byte more is not read on.
+  const std::string header = "ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction";
+  const std::string path = d / "long.csv";
+  {
+    std::ofstream(path) << header << "\n" << std::string(65536, ' ') << "\n";
+  }
+  CHECK_THROWS_WITH(load_recording(path), !Catch::Contains("longer than"));
+  {
+    std::ofstream(path) << header << "\n" << std::string(65537, ' ') << "\n";
+  }
+  CHECK_THROWS_WITH(load_recording(path), path + ": line 2 is longer than 64 KiB (65536 bytes), the limit for a line "
+                                                 "of a CSV file");
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 2.0);
+}
+
+TEST_CASE("csv: a recording read from a pipe records the hash and size of the bytes it parsed", "[data][csv]") {
+  test::ScratchDir d("csv-pipe");
+  const std::string file = d / "x.csv";
+  write_recording(file, synthesize({.fingers = 3, .rows = 40, .seed = 3}));
+  std::ifstream in(file, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string fifo = d / "x.fifo";
+  test::make_fifo(fifo);
+  test::FifoWriter w(fifo, test::FifoWriter::once(bytes));
+  const Recording r = load_recording(fifo);
+  CHECK(r.rows() == 40);
+  CHECK(r.source_bytes == bytes.size());
+  CHECK(r.source_sha256 == sha256_hex(bytes));
+  const Recording from_file = load_recording(file);
+  CHECK(from_file.source_sha256 == r.source_sha256);
+  const Recording parsed = parse_recording("mem", bytes.data(), bytes.data() + bytes.size());
+  CHECK(parsed.source_sha256 == r.source_sha256);
+  CHECK(parsed.source_bytes == bytes.size());
+}
+
+#endif

@@ -1,4 +1,4 @@
-# sources of the core layer: tensor + autograd, random, ops, file reads and atomic writes
+# sources of the core layer: tensor + autograd, random, ops, file reads and atomic writes, SHA-256
 target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/tensor.cpp
   ${CMAKE_CURRENT_LIST_DIR}/random.cpp
@@ -6,6 +6,7 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/data_parallel.cpp
   ${CMAKE_CURRENT_LIST_DIR}/json_reader.cpp
   ${CMAKE_CURRENT_LIST_DIR}/file_io.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/sha256.cpp
   ${CMAKE_CURRENT_LIST_DIR}/quote.cpp
   ${CMAKE_CURRENT_LIST_DIR}/onnx_graph.cpp
   ${CMAKE_CURRENT_LIST_DIR}/inference_plan.cpp

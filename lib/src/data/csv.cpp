@@ -38,6 +38,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/file_io.h"
 #include "handretarget/core/quote.h"
+#include "handretarget/core/sha256.h"
 
 namespace handretarget {
 
@@ -452,12 +453,21 @@ float wrap_degrees(float deg) {
 Recording parse_recording(const std::string& name, const char* begin, const char* end,
                           const CsvOptions& options) {
   std::string data(begin, end);
-  return parse_owned(name, data, options);
+  const std::string sha = sha256_hex(data);
+  Recording rec = parse_owned(name, data, options);
+  rec.source_sha256 = sha;
+  rec.source_bytes = static_cast<std::uint64_t>(end - begin);
+  return rec;
 }
 
 Recording load_recording(const std::string& path, const CsvOptions& options) {
-  std::string data = read_file(path);
-  return parse_owned(path, data, options);
+  std::string data = read_file(path, kCsvReadLimit);
+  const std::string sha = sha256_hex(data);
+  const std::uint64_t size = data.size();
+  Recording rec = parse_owned(path, data, options);
+  rec.source_sha256 = sha;
+  rec.source_bytes = size;
+  return rec;
 }
 
 std::vector<Recording> load_recordings(const std::vector<std::string>& paths, const CsvOptions& options) {

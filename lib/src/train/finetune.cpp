@@ -132,7 +132,7 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
   // The lineage, written into every checkpoint and the finished file.
   nlohmann::json lineage = {
       {"base_model", file_records({o.base_path}).at(0)},
-      {"data_files", file_records(o.data_paths)},
+      {"data_files", file_records(o.data_paths, data)},
       {"freeze", enum_name(o.freeze, kFreezeNames)},
       {"epochs", o.epochs},
       {"lr", o.lr},
@@ -141,6 +141,9 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
       {"train_rows", report.train_rows},
       {"validation_rows", report.validation_rows}};
   if (o.base_path.empty()) lineage["base_model"] = nullptr;
+  if (!o.base_path.empty() && !o.base_sha256.empty()) {
+    lineage["base_model"] = {{"path", o.base_path}, {"sha256", o.base_sha256}, {"bytes", o.base_bytes}};
+  }
   const nlohmann::json base_training = m.training;
 
   struct Checkpoint : EpochObserver {

@@ -231,16 +231,24 @@ void evaluate_test(const TrainConfig& c, const PreparedData& d, const TrainedMod
 
 }  // namespace
 
-nlohmann::json file_records(const std::vector<std::string>& paths) {
+nlohmann::json file_records(const std::vector<std::string>& paths, const std::vector<Recording>& loaded) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& p : paths) {
     nlohmann::json rec = {{"path", p}};
-    try {
-      const std::string bytes = read_file(p);
-      rec["sha256"] = sha256_hex(bytes);
-      rec["bytes"] = bytes.size();
-    } catch (const IoError&) {
-      rec["sha256"] = nullptr;
+    const auto it = std::find_if(loaded.begin(), loaded.end(),
+                                 [&](const Recording& r) { return r.source == p && !r.source_sha256.empty(); });
+    if (it != loaded.end()) {
+      rec["sha256"] = it->source_sha256;
+      rec["bytes"] = it->source_bytes;
+    } else {
+      try {
+        // Any kind of file (a recording, a base model): bounded by the largest of them.
+        const std::string bytes = read_file(p, ReadLimit{"a file the lineage records", 2ull << 30, 0});
+        rec["sha256"] = sha256_hex(bytes);
+        rec["bytes"] = bytes.size();
+      } catch (const IoError&) {
+        rec["sha256"] = nullptr;
+      }
     }
     out.push_back(rec);
   }
@@ -249,11 +257,12 @@ nlohmann::json file_records(const std::vector<std::string>& paths) {
 
 namespace {
 
-nlohmann::json training_record(const TrainConfig& c, const TrainOptions& options, const nlohmann::json& metrics) {
+nlohmann::json training_record(const TrainConfig& c, const TrainOptions& options, const nlohmann::json& metrics,
+                               const std::vector<Recording>& train, const std::vector<Recording>& test) {
   nlohmann::json meta;
   meta["config"] = c.to_json();
-  meta["train_files"] = file_records(options.train_paths);
-  meta["test_files"] = file_records(options.test_paths);
+  meta["train_files"] = file_records(options.train_paths, train);
+  meta["test_files"] = file_records(options.test_paths, test);
   meta["best_epoch"] = metrics["best_epoch"];
   meta["complete"] = true;
   // The headline figures; the per-angle lists and the curve stay in the metrics file.
@@ -362,7 +371,7 @@ TrainResult run_training(const TrainConfig& c, const std::vector<Recording>& tra
   result.metrics = report.to_json(m.layout);
 
   // Step 8: the finished model file.
-  m.training = training_record(c, options, result.metrics);
+  m.training = training_record(c, options, result.metrics, train, test);
   writer.write_final();
   result.model = std::move(m);
   return result;

@@ -9,14 +9,21 @@
 // returned) and IoError when a file cannot be read or written.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "handretarget/core/file_io.h"
 #include "handretarget/data/hand_layout.h"
 
 namespace handretarget {
+
+// What a CSV reader reads at most (docs/data-format.md): a line of 64 KiB (a real row is about
+// 330 bytes, a five-finger row at full precision under 2 KiB), a file of 1 GiB (the largest
+// real recording is 3.2 MB; 1 GiB is about 46 hours at 20 Hz: split longer ones into files).
+inline constexpr ReadLimit kCsvReadLimit{"a CSV file", 1ull << 30, 64ull << 10};
 
 struct CsvOptions {
   // Inputs in [-tol, 1 + tol] are accepted and clamped to [0, 1]; beyond that is an error.
@@ -39,6 +46,9 @@ struct Recording {
   std::vector<double> timestamps;   // [N] seconds; empty if the file has no TimeStamp column
   std::vector<long> lines;          // [N] 1-based source line of each row
   std::vector<std::string> warnings;  // things the loader did that the user should know about
+  // The bytes parsed, as read once (a pipe cannot be read again): the lineage a model records.
+  std::string source_sha256;        // lower-case hex
+  std::uint64_t source_bytes = 0;
 
   long rows() const { return static_cast<long>(inputs.rows()); }
 };

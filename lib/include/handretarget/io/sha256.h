@@ -1,13 +1,5 @@
-// SHA-256 (FIPS 180-4), used to record which data files a model was trained on, so that
-// `sha256sum file.csv` can be compared with the model file's metadata.
+// SHA-256 moved to core/sha256.h, so that the CSV loader in data/ can hash what it reads; this
+// header stays for the code that includes it.
 #pragma once
 
-#include <string>
-#include <string_view>
-
-namespace handretarget {
-
-// Lower-case hex digest of bytes.
-std::string sha256_hex(std::string_view bytes);
-
-}  // namespace handretarget
+#include "handretarget/core/sha256.h"

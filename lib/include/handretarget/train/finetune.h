@@ -37,6 +37,10 @@ struct FinetuneOptions {
   // until then (io/model_checkpoint.h); empty: nothing is written.
   std::string out_path;
   std::string base_path;              // recorded with its SHA-256 as the lineage
+  // The base model file's SHA-256 and size, of the bytes it was loaded from (a pipe cannot be
+  // read again); empty: base_path is read for them.
+  std::string base_sha256;
+  std::uint64_t base_bytes = 0;
   std::vector<std::string> data_paths;
   ProgressFn progress;
 };

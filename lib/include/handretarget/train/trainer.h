@@ -92,9 +92,11 @@ std::vector<int> segments_of(const Dataset& d);
 // The metrics file's loss curve: [{"epoch", "lr", "train_loss", "val_loss"}].
 nlohmann::json loss_curve_json(const std::vector<EpochRecord>& history);
 
-// [{"path", "sha256", "bytes"}] of each file (sha256 null if it cannot be read): the lineage
-// records of the model header.
-nlohmann::json file_records(const std::vector<std::string>& paths);
+// [{"path", "sha256", "bytes"}] of each file: the lineage records of the model header. A path
+// that one of loaded was read from (Recording::source) gets the hash of the bytes that were
+// parsed, so a pipe is hashed as read, not read again; any other path is read now (sha256 null
+// if it cannot be).
+nlohmann::json file_records(const std::vector<std::string>& paths, const std::vector<Recording>& loaded = {});
 
 // Evaluates a model on every row of recordings (filtered only when zscore_threshold > 0):
 // ModelFigures::to_json plus "dropped_outliers" (what `eval --metrics` writes).

@@ -1,4 +1,4 @@
-#include "handretarget/io/sha256.h"
+#include "handretarget/core/sha256.h"
 
 #include <array>
 #include <cstdint>
