@@ -130,8 +130,16 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
   for (auto& [name, value] : state) base_state.push_back(*value);
 
   // The lineage, written into every checkpoint and the finished file.
+  // The base model's record from the bytes it was loaded from where the caller has them: a pipe
+  // read again would give nothing (and block until a writer came).
+  nlohmann::json base_record = nullptr;
+  if (!o.base_path.empty()) {
+    base_record = o.base_sha256.empty()
+                      ? file_records({o.base_path}).at(0)
+                      : nlohmann::json{{"path", o.base_path}, {"sha256", o.base_sha256}, {"bytes", o.base_bytes}};
+  }
   nlohmann::json lineage = {
-      {"base_model", file_records({o.base_path}).at(0)},
+      {"base_model", base_record},
       {"data_files", file_records(o.data_paths, data)},
       {"freeze", enum_name(o.freeze, kFreezeNames)},
       {"epochs", o.epochs},
@@ -140,10 +148,6 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
       {"validation", "the last " + format_number(o.validation_fraction) + " of each new recording, in time order"},
       {"train_rows", report.train_rows},
       {"validation_rows", report.validation_rows}};
-  if (o.base_path.empty()) lineage["base_model"] = nullptr;
-  if (!o.base_path.empty() && !o.base_sha256.empty()) {
-    lineage["base_model"] = {{"path", o.base_path}, {"sha256", o.base_sha256}, {"bytes", o.base_bytes}};
-  }
   const nlohmann::json base_training = m.training;
 
   struct Checkpoint : EpochObserver {
