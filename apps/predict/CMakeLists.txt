@@ -1,5 +1,5 @@
 # handretarget-predict (serve / csv / info) and handretarget-loadgen. Asio is standalone and
-# header-only (Debian libasio-dev); only server.cpp and loadgen.cpp include it.
+# header-only (Debian libasio-dev); only server.cpp, page_server.cpp and loadgen.cpp include it.
 if(NOT ASIO_INCLUDE_DIR)
   find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED DOC "standalone Asio (Debian libasio-dev)")
 endif()
@@ -17,7 +17,7 @@ else()
   set(HANDRETARGET_SERVER_PLATFORM platform_posix.cpp)
 endif()
 
-add_executable(handretarget-predict main.cpp server.cpp view.cpp ${HANDRETARGET_SERVER_PLATFORM}
+add_executable(handretarget-predict main.cpp server.cpp view.cpp page_server.cpp ${HANDRETARGET_SERVER_PLATFORM}
                ${PROJECT_SOURCE_DIR}/apps/common/utf8_args.cpp)
 target_include_directories(handretarget-predict PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_link_libraries(handretarget-predict PRIVATE handretarget::handretarget handretarget_warnings
@@ -31,12 +31,5 @@ target_link_libraries(handretarget-loadgen PRIVATE handretarget::handretarget ha
 
 # view: the page's bundle (three.js, onnxruntime-web) made at build time by esbuild from
 # viewer/node_modules (npm ci in scripts/install-deps.sh); nothing is fetched when the page runs.
-# --serve uses Debian's cpp-httplib when it is there.
-find_path(HTTPLIB_INCLUDE_DIR httplib.h DOC "cpp-httplib (Debian libcpp-httplib-dev), for view --serve")
-find_library(HTTPLIB_LIBRARY cpp-httplib DOC "Debian builds cpp-httplib as a shared library")
-if(HTTPLIB_INCLUDE_DIR AND HTTPLIB_LIBRARY)
-  target_include_directories(handretarget-predict SYSTEM PRIVATE ${HTTPLIB_INCLUDE_DIR})
-  target_link_libraries(handretarget-predict PRIVATE ${HTTPLIB_LIBRARY})
-  target_compile_definitions(handretarget-predict PRIVATE HANDRETARGET_HAVE_HTTPLIB)
-endif()
+# --serve: page_server.cpp, on the same standalone Asio as the glove server.
 include(${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer.cmake)

@@ -4,6 +4,7 @@
 #include "view.h"
 
 #include <charconv>
+#include <memory>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -23,9 +24,7 @@
 #include "handretarget/train/metrics.h"
 #include "handretarget/train/pose_metrics.h"
 
-#ifdef HANDRETARGET_HAVE_HTTPLIB
-#include <httplib.h>
-#endif
+#include "page_server.h"
 
 namespace fs = std::filesystem;
 
@@ -34,6 +33,7 @@ namespace {
 
 // Written into DIR first: a directory holding it was made by `view`, so its files may be replaced.
 constexpr const char* kMarker = ".handretarget-view";
+constexpr const char* kMarkerText = "written by handretarget-predict view; its files here may be replaced by the next view\n";
 // The build's bundle (apps/predict/viewer/build.mjs) and what run_view generates.
 constexpr const char* kAssetFiles[] = {"index.html", "viewer.js", "ort-wasm.js"};
 constexpr const char* kDataFiles[] = {"data.js", "model.js"};
@@ -70,9 +70,13 @@ void check_out_dir(const ViewArgs& a) {
   std::vector<PathArg> outputs{{"--out", a.out}};
   for (const char* f : kAssetFiles) outputs.push_back({"--out", (dir / f).string()});
   for (const char* f : kDataFiles) outputs.push_back({"--out", (dir / f).string()});
+  outputs.push_back({"--out", (dir / kMarker).string()});
   require_distinct_outputs({{"--model", a.model}, {"--data", a.data}}, outputs);
   check_output_directory({"--out", a.out});
   if (!fs::exists(dir, ec)) return;
+  // Every file view writes, before any is: one that is a directory, a FIFO or a device stops
+  // the run with the page untouched.
+  for (std::size_t i = 1; i < outputs.size(); ++i) check_output_file(outputs[i]);
   if (fs::is_regular_file(dir / kMarker, ec)) return;
   if (!fs::is_empty(dir, ec)) {
     throw ConfigError("view: --out " + a.out +
@@ -147,20 +151,6 @@ std::string errors_json(const Errors& e) {
   return "{\"geod_deg\":" + vector_json(e.geod_deg) + ",\"fingertip_mm\":" + vector_json(e.fingertip_mm) + "}";
 }
 
-#ifdef HANDRETARGET_HAVE_HTTPLIB
-int serve_dir(const fs::path& dir, int port) {
-  httplib::Server server;
-  if (!server.set_mount_point("/", dir.string())) throw IoError("view --serve: cannot serve " + dir.string());
-  const int bound = port == 0 ? server.bind_to_any_port("127.0.0.1") : (server.bind_to_port("127.0.0.1", port) ? port : -1);
-  if (bound < 0) throw IoError("view --serve: cannot listen on 127.0.0.1:" + std::to_string(port));
-  std::printf("serving %s on http://127.0.0.1:%d/index.html (loopback only; Ctrl-C stops)\n", dir.string().c_str(),
-              bound);
-  std::fflush(stdout);
-  server.listen_after_bind();
-  return 0;
-}
-#endif
-
 }  // namespace
 
 Eigen::MatrixXd predict_glove_stream(const Predictor& predictor, Eigen::MatrixXd& inputs, InputSanitizer& sanitizer,
@@ -185,14 +175,17 @@ void define_view(CLI::App& cmd, ViewArgs& a) {
   cmd.add_option("--port", a.port, "with --serve: the port; 0 picks a free one")
       ->capture_default_str()
       ->transform(cli::in_range(0, 65535));
+  cmd.add_option("--request-timeout", a.request_timeout_s,
+                 "with --serve: close a connection whose request headers have not all arrived this long after "
+                 "it opened or its last response")
+      ->capture_default_str()
+      ->type_name("S")
+      ->transform(cli::in_range(0.1, 3600.0));
   cmd.add_flag("--allow-incomplete", a.allow_incomplete,
                "use a model whose training did not finish (a MODEL.partial checkpoint)");
 }
 
 int run_view(const ViewArgs& a, const std::function<Predictor()>& load) {
-#ifndef HANDRETARGET_HAVE_HTTPLIB
-  if (a.serve) throw cli::UsageError("view --serve: this build has no HTTP server (libcpp-httplib-dev was not found)");
-#endif
   check_out_dir(a);
   const fs::path assets = find_assets(a.argv0);
   const Predictor predictor = load();
@@ -243,17 +236,21 @@ int run_view(const ViewArgs& a, const std::function<Predictor()>& load) {
                      ",\n\"predicted\":" + flat_json(predicted) + ",\n\"baseline\":" + flat_json(baseline) +
                      ",\n\"error\":{\"predicted\":" + errors_json(pred_err) + ",\"baseline\":" + errors_json(base_err) +
                      "}};\n";
-  const std::string model_bytes = read_file(a.model);
+  const std::string model_bytes = read_model_file(a.model);
   const OnnxExport onnx = export_onnx(predictor.model(), {fs::path(a.model).filename().string(),
                                                            sha256_hex(model_bytes), predictor.model().format_version});
 
+  // Every file's bytes first, then the writes: a failure while reading the bundle writes nothing.
+  PageFiles files;
+  for (const char* f : kAssetFiles) {
+    files[f] = std::make_shared<const std::string>(read_file((assets / f).string()));
+  }
+  files["data.js"] = std::make_shared<const std::string>(std::move(data));
+  files["model.js"] = std::make_shared<const std::string>("window.HR_MODEL_BASE64 = \"" + base64(onnx.bytes) + "\";\n");
   const fs::path dir(a.out);
   fs::create_directories(dir);
-  write_file_atomically((dir / kMarker).string(),
-                        "written by handretarget-predict view; its files here may be replaced by the next view\n");
-  for (const char* f : kAssetFiles) write_file_atomically((dir / f).string(), read_file((assets / f).string()));
-  write_file_atomically((dir / "data.js").string(), data);
-  write_file_atomically((dir / "model.js").string(), "window.HR_MODEL_BASE64 = \"" + base64(onnx.bytes) + "\";\n");
+  write_file_atomically((dir / kMarker).string(), kMarkerText);
+  for (const auto& [name, bytes] : files) write_file_atomically((dir / name).string(), *bytes);
   std::printf("wrote %s/index.html: %ld frames of %s, %s; open it in a browser (file:// works)%s\n",
               a.out.c_str(), rec.rows(), a.data.c_str(), predictor.summary().c_str(),
               a.serve ? "" : ", or add --serve");
@@ -263,9 +260,14 @@ int run_view(const ViewArgs& a, const std::function<Predictor()>& load) {
                 name, j.value("geod_deg", 0.0), j.value("fingertip_mm", 0.0), j.value("joint_mm", 0.0),
                 100.0 * j.value("implausible_share_pred", 0.0), 100.0 * j.value("implausible_share_true", 0.0));
   }
-#ifdef HANDRETARGET_HAVE_HTTPLIB
-  if (a.serve) return serve_dir(dir, a.port);
-#endif
+  if (a.serve) {
+    PageServerLimits limits;
+    limits.request_timeout_s = a.request_timeout_s;
+    serve_page(files, a.port, limits, [&](int port) {
+      std::printf("serving %s on http://127.0.0.1:%d/index.html (loopback only; Ctrl-C stops)\n", a.out.c_str(), port);
+      std::fflush(stdout);
+    });
+  }
   return 0;
 }
 

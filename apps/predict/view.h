@@ -17,6 +17,7 @@ struct ViewArgs {
   std::string model, data, out;
   bool serve = false;
   int port = 0;
+  double request_timeout_s = 10.0;  // --serve: a request's headers must arrive within this
   bool allow_incomplete = false;
   std::string argv0;  // to find the page's assets beside the executable
 };

@@ -9,6 +9,9 @@ target_sources(handretarget_tests PRIVATE
 # The server tests run the real binary (support/child_process.h); they need the apps.
 if(TARGET handretarget-predict)
   target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/server_test.cpp)
+  if(UNIX)
+    target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/view_server_test.cpp)
+  endif()
   target_compile_definitions(handretarget_tests PRIVATE
     HANDRETARGET_PREDICT_BIN="$<TARGET_FILE:handretarget-predict>"
     HANDRETARGET_LOADGEN_BIN="$<TARGET_FILE:handretarget-loadgen>")
