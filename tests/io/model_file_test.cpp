@@ -11,6 +11,7 @@
 #include "handretarget/io/sha256.h"
 #include "handretarget/io/trained_model.h"
 #include "handretarget/train/trainer.h"
+#include "serve/serve_test_util.h"
 #include "support/scratch_dir.h"
 #ifndef _WIN32
 #include "support/special_files.h"
@@ -184,11 +185,7 @@ TEST_CASE("model files are read no further than their prefix allows: /dev/zero a
     CHECK(w.written() < (8u << 20));
   }
   // A whole model through a pipe loads like the file, with the same bytes.
-  const std::string file = d / "m.hrm";
-  TrainConfig c = TrainConfig::from_json({{"model", {{"type", "fcnn"}, {"hidden", {8}}}},
-                                          {"training", {{"epochs", 1}, {"batch_size", 64}}}},
-                                         "t");
-  save_trained_model(file, train_model(c, {synthesize({.fingers = 3, .rows = 200, .seed = 1})}, {}, {}).model);
+  const std::string& file = test::small_fcnn_file(1);
   const std::string bytes = read_file(file);
   {
     test::FifoWriter w(fifo, test::FifoWriter::once(bytes));
