@@ -88,10 +88,11 @@ struct Response {
   bool closed = false;  // the server closed the connection after it
 };
 
-// Reads one response (Content-Length bodies only; HEAD: no body) within timeout_s.
-std::optional<Response> read_response(TestClient& c, bool head_request = false, double timeout_s = 5.0) {
+// Reads one response (Content-Length bodies only; HEAD: no body) within timeout_s. in: bytes
+// received beyond earlier responses on this connection (pipelining), and left beyond this one.
+std::optional<Response> read_response(TestClient& c, std::string& in, bool head_request = false,
+                                      double timeout_s = 5.0) {
   const auto deadline = after_s(timeout_s);
-  std::string in;
   std::size_t end = std::string::npos;
   char buf[65536];
   while ((end = in.find("\r\n\r\n")) == std::string::npos) {
@@ -103,11 +104,16 @@ std::optional<Response> read_response(TestClient& c, bool head_request = false, 
   Response r;
   r.head = in.substr(0, end + 2);
   r.body = in.substr(end + 4);
+  in.clear();
   r.status = std::stoi(r.head.substr(9, 3));
   std::smatch m;
   static const std::regex length(R"(Content-Length: (\d+)\r\n)");
   REQUIRE(std::regex_search(r.head, m, length));
   const std::size_t want = head_request ? 0 : std::stoul(m[1]);
+  if (r.body.size() > want) {
+    in = r.body.substr(want);
+    r.body.resize(want);
+  }
   while (r.body.size() < want) {
     if (!c.readable(remaining_ms(deadline))) return std::nullopt;
     const long k = c.try_recv(buf, std::min(sizeof buf, want - r.body.size()));
@@ -116,6 +122,12 @@ std::optional<Response> read_response(TestClient& c, bool head_request = false, 
   }
   r.closed = r.head.find("Connection: close\r\n") != std::string::npos;
   return r;
+}
+
+// The only (or first) response on a connection.
+std::optional<Response> read_response(TestClient& c, bool head_request = false, double timeout_s = 5.0) {
+  std::string in;
+  return read_response(c, in, head_request, timeout_s);
 }
 
 std::string get(const std::string& path, const std::string& host, const std::string& extra = "") {
@@ -166,15 +178,16 @@ TEST_CASE("view --serve: the page's files as written, by GET and HEAD, kept aliv
   }
   // Three requests on one connection, two of them in one write.
   TestClient c(v.port());
+  std::string pending;
   const std::string one = get("/model.js", v.host());
   REQUIRE(c.send_all(one.data(), one.size()));
-  auto r1 = read_response(c);
+  auto r1 = read_response(c, pending);
   REQUIRE(r1);
   CHECK((r1->status == 200 && !r1->closed));
   const std::string two = get("/index.html", v.host()) + get("/data.js", v.host());
   REQUIRE(c.send_all(two.data(), two.size()));
-  auto r2 = read_response(c);
-  auto r3 = read_response(c);
+  auto r2 = read_response(c, pending);
+  auto r3 = read_response(c, pending);
   REQUIRE(r2);
   REQUIRE(r3);
   CHECK(r2->body == bytes_of(page / "index.html"));
