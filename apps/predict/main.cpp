@@ -39,8 +39,9 @@ struct ExportArgs {
 };
 
 // serve and csv refuse an unfinished run's checkpoint (complete: false) unless --allow-incomplete.
-hr::Predictor load_predictor(const std::string& path, bool allow_incomplete) {
-  hr::TrainedModel m = hr::load_trained_model(path);
+// bytes: the file's, if already read (a pipe cannot be read twice); empty: read path.
+hr::Predictor load_predictor(const std::string& path, bool allow_incomplete, const std::string& bytes = "") {
+  hr::TrainedModel m = bytes.empty() ? hr::load_trained_model(path) : hr::parse_trained_model(bytes, path);
   if (!allow_incomplete) hr::require_complete_model(m, path, "pass --allow-incomplete");
   if (!hr::is_complete_model(m)) {
     std::fprintf(stderr, "warning: %s is an unfinished training run's checkpoint (complete: false); "
@@ -325,7 +326,9 @@ int main(int argc, char** argv) {
     if (*csv) return run_csv(csv_args);
     if (*exp) return run_export(export_args);
     if (*view) {
-      return hr::app::run_view(view_args, [&] { return load_predictor(view_args.model, view_args.allow_incomplete); });
+      return hr::app::run_view(view_args, [&](const std::string& bytes) {
+        return load_predictor(view_args.model, view_args.allow_incomplete, bytes);
+      });
     }
     return run_info(info_model);
   });

@@ -185,17 +185,21 @@ void define_view(CLI::App& cmd, ViewArgs& a) {
                "use a model whose training did not finish (a MODEL.partial checkpoint)");
 }
 
-int run_view(const ViewArgs& a, const std::function<Predictor()>& load) {
+int run_view(const ViewArgs& a, const std::function<Predictor(const std::string&)>& load) {
   check_out_dir(a);
   const fs::path assets = find_assets(a.argv0);
-  const Predictor predictor = load();
-  const Recording rec = load_recording(a.data);
+  // Each input read once (either may be a pipe): the model's bytes give the predictor and the
+  // export's hash, the recording's bytes the recording and the glove inputs.
+  const std::string model_bytes = read_model_file(a.model);
+  const Predictor predictor = load(model_bytes);
+  const std::string data_bytes = read_file(a.data, kCsvReadLimit);
+  const Recording rec = parse_recording(a.data, data_bytes.data(), data_bytes.data() + data_bytes.size());
   if (!(rec.layout == predictor.layout())) {
     throw ConfigError("view: " + a.data + " has fingers " + rec.layout.letters() + " but the model predicts " +
                       predictor.layout().letters());
   }
   // Predicted exactly as `csv --in DATA` does: the file's 4 input columns, the server's policy.
-  GloveInputs g = read_glove_inputs(a.data);
+  GloveInputs g = parse_glove_inputs(a.data, data_bytes.data(), data_bytes.data() + data_bytes.size());
   InputSanitizer sanitizer;
   const Eigen::MatrixXd predicted = predict_glove_stream(predictor, g.inputs, sanitizer);
   // The model file does not keep its training rows, so the SDK blend is fitted on this recording:
@@ -236,7 +240,6 @@ int run_view(const ViewArgs& a, const std::function<Predictor()>& load) {
                      ",\n\"predicted\":" + flat_json(predicted) + ",\n\"baseline\":" + flat_json(baseline) +
                      ",\n\"error\":{\"predicted\":" + errors_json(pred_err) + ",\"baseline\":" + errors_json(base_err) +
                      "}};\n";
-  const std::string model_bytes = read_model_file(a.model);
   const OnnxExport onnx = export_onnx(predictor.model(), {fs::path(a.model).filename().string(),
                                                            sha256_hex(model_bytes), predictor.model().format_version});
 

@@ -23,8 +23,8 @@ struct ViewArgs {
 };
 
 void define_view(CLI::App& cmd, ViewArgs& a);
-// load: the model, loaded only after the paths have been checked.
-int run_view(const ViewArgs& a, const std::function<Predictor()>& load);
+// load: the predictor from the model file's bytes (read once, after the paths have been checked).
+int run_view(const ViewArgs& a, const std::function<Predictor(const std::string& model_bytes)>& load);
 
 // The rows of `inputs` ([N, 4], one time-ordered stream) predicted as `csv` and the server do:
 // the server's input policy applied in place first (its counts in sanitizer), then one stream,

@@ -5,6 +5,8 @@
 #include <catch2/catch.hpp>
 
 #include <chrono>
+#include <cstring>
+#include <memory>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -278,4 +280,31 @@ TEST_CASE("a recording and a base model given as pipes are hashed as read, once"
   CHECK(lineage["base_model"]["bytes"] == model_bytes.size());
   CHECK(lineage["data_files"][0]["sha256"] == sha256_hex(csv_bytes));
   CHECK(lineage["data_files"][0]["bytes"] == csv_bytes.size());
+
+  // view: the model and the recording through pipes give the page the files give.
+  use_stand_in_viewer_assets(d);
+  for (const bool piped : {false, true}) {
+    std::unique_ptr<FifoWriter> wm, wd;
+    if (piped) {
+      wm = std::make_unique<FifoWriter>(model_fifo, FifoWriter::once(model_bytes));
+      wd = std::make_unique<FifoWriter>(fifo, FifoWriter::once(csv_bytes));
+    }
+    const std::string page = d / (piped ? "piped" : "files");
+    const AppResult r = run_app(predict_bin(), {"view", "--model", piped ? model_fifo : d.model, "--data",
+                                                piped ? fifo : d.csv, "--out", page},
+                                60.0);
+    if (wm) wm->join();
+    if (wd) wd->join();
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+  }
+  // The pages differ only in the names recorded (the model's, the recording's file name).
+  const auto without_names = [](std::string s) {
+    for (const char* name : {"model.fifo", "m.hrm", "data.fifo", "x.csv"}) {
+      for (std::size_t at; (at = s.find(name)) != std::string::npos;) s.erase(at, std::strlen(name));
+    }
+    return s;
+  };
+  CHECK(without_names(bytes_of(d / "piped/data.js")) == without_names(bytes_of(d / "files/data.js")));
+  CHECK(without_names(bytes_of(d / "piped/model.js")).size() > 1000);
 }
