@@ -17,13 +17,14 @@ struct ViewArgs {
   std::string model, data, out;
   bool serve = false;
   int port = 0;
+  double request_timeout_s = 10.0;  // --serve: a request's headers must arrive within this
   bool allow_incomplete = false;
   std::string argv0;  // to find the page's assets beside the executable
 };
 
 void define_view(CLI::App& cmd, ViewArgs& a);
-// load: the model, loaded only after the paths have been checked.
-int run_view(const ViewArgs& a, const std::function<Predictor()>& load);
+// load: the predictor from the model file's bytes (read once, after the paths have been checked).
+int run_view(const ViewArgs& a, const std::function<Predictor(const std::string& model_bytes)>& load);
 
 // The rows of `inputs` ([N, 4], one time-ordered stream) predicted as `csv` and the server do:
 // the server's input policy applied in place first (its counts in sanitizer), then one stream,
