@@ -55,6 +55,11 @@ Recording other_user(long rows, std::uint64_t seed) {
   return r;
 }
 
+// The base through its file bytes, as finetune gets it from disk.
+TrainedModel load_trained_model_copy(const TrainedModel& m) {
+  return parse_trained_model(serialize_trained_model(m), "base.hrm");
+}
+
 }  // namespace
 
 TEST_CASE("finetune adapts to new data, keeps the preprocessing, records the lineage, reloads", "[train][finetune]") {
@@ -100,6 +105,17 @@ TEST_CASE("finetune adapts to new data, keeps the preprocessing, records the lin
   CHECK(reloaded.training.at("base_training").at("complete") == true);
   const Eigen::MatrixXd x = fresh.inputs.topRows(50);
   CHECK((reloaded.predict_angles(x) - r.model.predict_angles(x)).cwiseAbs().maxCoeff() == 0.0);
+}
+
+TEST_CASE("finetune validates on the time split's test block: its boundary rows", "[train][finetune][split]") {
+  // 1001 rows at 0.2: the time split (data/split.h) takes rows with r / 1001 >= 0.8, rows
+  // 801-1000: 200 rows (200.2 rounds down), and row 800 trains.
+  const TrainedModel base = small_base(synth3(1200, 7));
+  FinetuneOptions o;
+  o.epochs = 1;
+  const FinetuneResult r = finetune_model(load_trained_model_copy(base), {other_user(1001, 14)}, o);
+  CHECK(r.report.validation_rows == 200);
+  CHECK(r.report.train_rows == 801);
 }
 
 TEST_CASE("finetune --freeze heads-only changes only the output layer", "[train][finetune]") {

@@ -1,4 +1,4 @@
-# sources of the data layer: layout, CSV, encodings, scaler, filter, windows, splits, synthetic data
+# sources of the data layer: layout, CSV, encodings, scaler, filter, windows, splits, the row pipeline, synthetic data
 target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/hand_layout.cpp
   ${CMAKE_CURRENT_LIST_DIR}/csv.cpp
@@ -9,6 +9,7 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/filter.cpp
   ${CMAKE_CURRENT_LIST_DIR}/dataset.cpp
   ${CMAKE_CURRENT_LIST_DIR}/split.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/pipeline.cpp
   ${CMAKE_CURRENT_LIST_DIR}/synthetic.cpp
   ${CMAKE_CURRENT_LIST_DIR}/skeleton.cpp
 )

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/parallel.h"
 #include "handretarget/data/dataset.h"
-#include "handretarget/data/filter.h"
+#include "handretarget/data/pipeline.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/sha256.h"
@@ -37,17 +36,6 @@ TrainConfig base_config(const TrainedModel& m) {
 
 bool is_head_parameter(const std::string& name) {
   return name.rfind("out.", 0) == 0 || name.rfind("heads.", 0) == 0 || name.rfind("synergy.", 0) == 0;
-}
-
-// Rows of each recording at or after (1 - fraction) of its length go to validation.
-void tail_split(const Dataset& all, const std::vector<Recording>& data, double fraction, std::vector<long>& train,
-                std::vector<long>& val) {
-  for (long i = 0; i < all.size(); ++i) {
-    const auto f = static_cast<std::size_t>(all.file_index[static_cast<std::size_t>(i)]);
-    const long n = data[f].rows();
-    const long first_val = n - static_cast<long>(std::ceil(fraction * static_cast<double>(n)));
-    (all.row_in_file[static_cast<std::size_t>(i)] >= first_val ? val : train).push_back(i);
-  }
 }
 
 nlohmann::json metrics_brief(const AngleMetrics& a) {
@@ -82,26 +70,24 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
   // The base model's mapping, unchanged: windows of its context, targets through its encoding
   // and scaler. Only the outlier filter's statistics come from the new training rows, as a
   // training run takes them from its own.
-  const Dataset all = make_windows(data, m.context());
-  std::vector<long> train_rows, val_rows;
-  tail_split(all, data, o.validation_fraction, train_rows, val_rows);
-  const bool filter = m.preprocessing.value("filter", false);
+  // Validation is the time split's test block (data/split.h): the last validation_fraction of
+  // each recording.
+  RowPlan plan;
+  plan.context = m.context();
+  plan.split = SplitOptions{.mode = SplitMode::kTime, .test_fraction = o.validation_fraction, .val_fraction = 0.0};
   const double threshold = m.preprocessing.value("zscore_threshold", 0.0);
+  plan.filter = {.enabled = m.preprocessing.value("filter", false) && threshold > 0.0, .threshold = threshold,
+                 .statistics = FilterStatistics::kTrainingRows, .test_rows = true};
+  PreparedRows rows = prepare_rows(data, {}, plan);
   FinetuneReport report;
-  if (filter && threshold > 0.0 && !train_rows.empty()) {
-    const ZScoreStats stats = zscore_stats(all, train_rows);
-    const std::size_t before = train_rows.size() + val_rows.size();
-    train_rows = zscore_keep_rows(all, train_rows, stats, threshold);
-    val_rows = zscore_keep_rows(all, val_rows, stats, threshold);
-    report.dropped_outliers = static_cast<long>(before - train_rows.size() - val_rows.size());
-  }
-  if (train_rows.size() < static_cast<std::size_t>(std::max(2, c.batch_size)) || val_rows.empty()) {
-    throw ConfigError("finetune: the new data gives " + std::to_string(train_rows.size()) + " training and " +
-                      std::to_string(val_rows.size()) + " validation rows (after the outlier filter); it needs at " +
+  report.dropped_outliers = rows.dropped_train + rows.dropped_test;
+  if (rows.train.size() < std::max(2, c.batch_size) || rows.test.size() == 0) {
+    throw ConfigError("finetune: the new data gives " + std::to_string(rows.train.size()) + " training and " +
+                      std::to_string(rows.test.size()) + " validation rows (after the outlier filter); it needs at " +
                       "least " + std::to_string(std::max(2, c.batch_size)) + " and 1: give more rows");
   }
-  const Dataset train = subset(all, train_rows);
-  const Dataset val = subset(all, val_rows);
+  const Dataset train = std::move(rows.train);
+  const Dataset val = std::move(rows.test);
   report.train_rows = train.size();
   report.validation_rows = val.size();
 

@@ -3,14 +3,12 @@
 #include <algorithm>
 #include <cstdio>
 #include <new>
-#include <numeric>
 #include <optional>
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/parallel.h"
 #include "handretarget/data/dataset.h"
-#include "handretarget/data/filter.h"
-#include "handretarget/data/split.h"
+#include "handretarget/data/pipeline.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/sha256.h"
@@ -25,20 +23,6 @@
 
 namespace handretarget {
 
-namespace {
-
-// The data layer's row-index type (dataset.h, split.h); not Eigen::Index, which is long long on
-// Windows (LLP64) where long is 32 bits.
-using Indices = std::vector<long>;
-
-Indices all_rows(const Dataset& d) {
-  Indices rows(static_cast<std::size_t>(d.size()));
-  std::iota(rows.begin(), rows.end(), 0L);
-  return rows;
-}
-
-}  // namespace
-
 std::vector<int> segments_of(const Dataset& d) {
   std::vector<int> seg(static_cast<std::size_t>(d.size()));
   int id = 0;
@@ -52,7 +36,7 @@ std::vector<int> segments_of(const Dataset& d) {
 
 namespace {
 
-// ---- Step 1-2: load (windows) -> split -> filter outliers with the training part's statistics.
+// ---- Step 1-2: windows -> split -> outlier filter (data/pipeline.h), as the config plans them.
 
 struct PreparedData {
   HandLayout layout;
@@ -60,6 +44,23 @@ struct PreparedData {
   Dataset train, val, test;
   std::size_t dropped_train = 0, dropped_test = 0;
 };
+
+RowPlan training_plan(const TrainConfig& c, bool by_file) {
+  RowPlan plan;
+  plan.context = c.context;
+  SplitOptions& so = plan.split.emplace();
+  so.mode = by_file ? SplitMode::kFiles : c.split;
+  so.test_fraction = c.test_fraction;
+  so.val_fraction = c.selection == Selection::kValidation ? c.validation_fraction : 0.0;
+  so.seed = c.split_seed;
+  plan.filter.enabled = c.filter;
+  plan.filter.threshold = c.zscore_threshold;
+  // Published statistics: each file filtered by its own statistics before any split.
+  plan.filter.statistics =
+      c.statistics == Statistics::kAll ? FilterStatistics::kPerRecording : FilterStatistics::kTrainingRows;
+  plan.filter.test_rows = c.filter_test == FilterTest::kAlways || (c.filter_test == FilterTest::kAuto && !by_file);
+  return plan;
+}
 
 PreparedData prepare_data(const TrainConfig& c, const std::vector<Recording>& train,
                           const std::vector<Recording>& test) {
@@ -73,49 +74,17 @@ PreparedData prepare_data(const TrainConfig& c, const std::vector<Recording>& tr
     }
   }
   p.by_file = !test.empty();
-  const bool published_stats = c.statistics == Statistics::kAll;
-  // Windows first, so a sample's history is its real neighbours; then split and filter rows.
-  const Dataset all = make_windows(train, c.context);
-  Dataset test_set = p.by_file ? make_windows(test, c.context) : Dataset{};
-  Indices rows = all_rows(all);
-  if (c.filter && published_stats) {
-    // Published: each file filtered by its own statistics before any split.
-    const FilterReport report = zscore_filter(train, c.zscore_threshold);
-    rows = kept_indices(all, report);
-    p.dropped_train = static_cast<std::size_t>(report.rows - report.kept);
-  }
-  SplitOptions so;
-  so.mode = p.by_file ? SplitMode::kFiles : c.split;
-  so.test_fraction = c.test_fraction;
-  so.val_fraction = c.selection == Selection::kValidation ? c.validation_fraction : 0.0;
-  so.seed = c.split_seed;
-  Split split = split_rows(all, rows, so);
-  if (c.filter && !published_stats) {
-    const ZScoreStats stats = zscore_stats(all, split.train);
-    const std::size_t before = split.train.size() + split.val.size();
-    split.train = zscore_keep_rows(all, split.train, stats, c.zscore_threshold);
-    split.val = zscore_keep_rows(all, split.val, stats, c.zscore_threshold);
-    p.dropped_train = before - split.train.size() - split.val.size();
-    if (c.filter_test == FilterTest::kAlways || (c.filter_test == FilterTest::kAuto && !p.by_file)) {
-      if (p.by_file) {
-        const Indices kept = zscore_keep_rows(test_set, all_rows(test_set), stats, c.zscore_threshold);
-        p.dropped_test = static_cast<std::size_t>(test_set.size()) - kept.size();
-        test_set = subset(test_set, kept);
-      } else {
-        const std::size_t b = split.test.size();
-        split.test = zscore_keep_rows(all, split.test, stats, c.zscore_threshold);
-        p.dropped_test = b - split.test.size();
-      }
-    }
-  }
-  p.test = p.by_file ? std::move(test_set) : subset(all, split.test);
-  if (split.train.size() < static_cast<std::size_t>(c.batch_size) || p.test.size() == 0) {
-    throw ConfigError("train: after splitting and filtering there are " + std::to_string(split.train.size()) +
-                      " training and " + std::to_string(p.test.size()) +
+  PreparedRows rows = prepare_rows(train, test, training_plan(c, p.by_file));
+  if (rows.train.size() < c.batch_size || rows.test.size() == 0) {
+    throw ConfigError("train: after splitting and filtering there are " + std::to_string(rows.train.size()) +
+                      " training and " + std::to_string(rows.test.size()) +
                       " test rows; give more data or a smaller batch_size");
   }
-  p.train = subset(all, split.train);
-  p.val = subset(all, split.val);
+  p.train = std::move(rows.train);
+  p.val = std::move(rows.val);
+  p.test = std::move(rows.test);
+  p.dropped_train = static_cast<std::size_t>(rows.dropped_train);
+  p.dropped_test = static_cast<std::size_t>(rows.dropped_test);
   return p;
 }
 
@@ -394,14 +363,15 @@ Dataset evaluation_rows(const TrainedModel& model, const std::vector<Recording>&
                         " but the model was trained on " + model.layout.letters());
     }
   }
-  Dataset d = make_windows(recordings, model.context());
-  dropped = 0;
-  if (zscore_threshold > 0) {
-    const Indices kept = kept_indices(d, zscore_filter(recordings, zscore_threshold));
-    dropped = static_cast<std::size_t>(d.size()) - kept.size();
-    d = subset(d, kept);
-  }
-  return d;
+  // Every row is an evaluation row; the filter, when asked for, judges each recording by its own
+  // statistics, as the published code filtered its files.
+  RowPlan plan;
+  plan.context = model.context();
+  plan.filter = {.enabled = zscore_threshold > 0, .threshold = zscore_threshold,
+                 .statistics = FilterStatistics::kPerRecording};
+  PreparedRows rows = prepare_rows(recordings, {}, plan);
+  dropped = static_cast<std::size_t>(rows.dropped_test);
+  return std::move(rows.test);
 }
 
 RowVector published_mse_weights(const TrainedModel& model) {

@@ -1,5 +1,6 @@
-// Train / validation / test splits of a Dataset's rows, as lists of row indices. The trainer
-// splits with split_rows and nothing else.
+// Train / validation / test splits of a Dataset's rows, as lists of row indices. The row
+// pipeline (pipeline.h) splits with split_rows and nothing else: the trainer's split, and
+// fine-tuning's validation tail (the kTime test block), are this function.
 //
 // All randomness comes from Rng(seed), so a split is the same on every platform. Counts are
 // rounded to nearest. ConfigError for fractions outside their ranges and for unknown or doubly
@@ -41,7 +42,10 @@ struct SplitOptions {
 // Splits `rows` (indices into data, ascending, e.g. the rows an outlier filter kept):
 //   test   kRandom: the first round(n * test_fraction) of the rows after a shuffle with
 //          Rng(seed); kTime: the rows whose position row_in_file / L is >= 1 - test_fraction,
-//          L the recording's length in data (the largest row_in_file + 1); kFiles: none.
+//          L the recording's length in data (the largest row_in_file + 1): the last
+//          floor(L * test_fraction) rows (1001 rows at 0.2: rows 801-1000), compared in double,
+//          so where L * test_fraction is within rounding of a whole number the boundary can sit
+//          one row either way; kFiles: none.
 //   val    kTime: the block just before each test block, positions >= (1 - t)(1 - v), so the
 //          validation rows are as much "future" as the test rows; otherwise the first
 //          round(n_train * val_fraction) training rows after a second shuffle with the same

@@ -1,6 +1,6 @@
 // The training run behind `handretarget-train`, a pipeline of named steps (trainer.cpp):
-//   1-2 prepare_data      windows of the recordings (data/dataset.h), the split (data/split.h),
-//                         the z-score filter with the training part's statistics (data/filter.h)
+//   1-2 prepare_data      the config's RowPlan through the data layer's row pipeline
+//                         (data/pipeline.h): windows, the z-score filter, the split
 //   3   fit_preprocessing the encoding and the scaler, fitted on the training part
 //   4   synergy           PCA fitted or autoencoder trained on the training targets; it also
 //                         supplies the training loss (train/synergy_training.h)
@@ -101,8 +101,9 @@ nlohmann::json file_records(const std::vector<std::string>& paths);
 nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recording>& recordings,
                               double zscore_threshold = 0.0);
 
-// The rows evaluate_model judges: windows of every row at the model's context, filtered only
-// when zscore_threshold > 0 (dropped: how many went). ConfigError when a recording's fingers
+// The rows evaluate_model judges (data/pipeline.h, a plan without a split): windows of every
+// row at the model's context, filtered per recording only when zscore_threshold > 0 (dropped:
+// how many went). ConfigError when a recording's fingers
 // differ from the model's.
 Dataset evaluation_rows(const TrainedModel& model, const std::vector<Recording>& recordings, double zscore_threshold,
                         std::size_t& dropped);
