@@ -44,7 +44,7 @@ TEST_CASE("FCNN: the published layer stack and its parameter names", "[models][f
 TEST_CASE("FCNN: forward of a one-hidden-layer net worked by hand", "[models][fcnn]") {
   FcnnOptions o;
   o.hidden = {2};
-  o.between = {"none"};
+  o.between = {FcnnBetween::kNone};
   o.leaky_slope = 0.1f;
   Fcnn f(o, io_of(1), 0);
   f.blocks()[0].linear->weight().mutable_value() << 1, 0, 0, 0, 0, -1, 0, 0;
@@ -62,7 +62,7 @@ TEST_CASE("FCNN: forward of a one-hidden-layer net worked by hand", "[models][fc
 }
 
 TEST_CASE("FCNN: eval is deterministic, training uses dropout and batch statistics", "[models][fcnn]") {
-  Fcnn f(FcnnOptions{{32, 16}, {"batchnorm", "dropout"}, 0.5f, 0.01f}, io_of(5), 7);
+  Fcnn f(FcnnOptions{{32, 16}, {FcnnBetween::kBatchNorm, FcnnBetween::kDropout}, 0.5f, 0.01f}, io_of(5), 7);
   Rng rng(3);
   const Tensor x(random_matrix(8, 4, rng));
   f.eval();
@@ -74,8 +74,9 @@ TEST_CASE("FCNN: eval is deterministic, training uses dropout and batch statisti
   CHECK(b != a);
   CHECK(f.blocks()[0].norm->running_mean() != Matrix::Zero(1, 32));  // training moved the stats
   // The same seed builds the same weights; another seed does not.
-  const Fcnn same(FcnnOptions{{32, 16}, {"batchnorm", "dropout"}, 0.5f, 0.01f}, io_of(5), 7);
-  const Fcnn other(FcnnOptions{{32, 16}, {"batchnorm", "dropout"}, 0.5f, 0.01f}, io_of(5), 8);
+  const FcnnOptions o{{32, 16}, {FcnnBetween::kBatchNorm, FcnnBetween::kDropout}, 0.5f, 0.01f};
+  const Fcnn same(o, io_of(5), 7);
+  const Fcnn other(o, io_of(5), 8);
   CHECK(same.output_layer().weight().value() == f.output_layer().weight().value());
   CHECK(other.output_layer().weight().value() != f.output_layer().weight().value());
 }
@@ -101,8 +102,31 @@ TEST_CASE("FCNN: options are strict and the architecture record round-trips", "[
   CHECK_THROWS_AS(Fcnn(FcnnOptions{}, io_of(0), 0), ConfigError);
 }
 
+TEST_CASE("FCNN: between is an enum whose every value has its file name", "[models][fcnn]") {
+  // Each name reads as its value, writes back as the same name and builds its layer.
+  for (const auto& n : kFcnnBetweenNames) {
+    INFO(n.name);
+    const FcnnOptions o = FcnnOptions::from_json({{"hidden", {8}}, {"between", {n.name}}}, "model");
+    REQUIRE(o.between == std::vector<FcnnBetween>{n.value});
+    CHECK(o.to_json()["between"] == nlohmann::json::array({n.name}));
+    const Fcnn f(o, io_of(3), 1);
+    CHECK((f.blocks()[0].norm != nullptr) == (n.value == FcnnBetween::kBatchNorm));
+    CHECK((f.blocks()[0].drop != nullptr) == (n.value == FcnnBetween::kDropout));
+  }
+  // The defaults are the published blocks, by name on disk.
+  CHECK(FcnnOptions{}.to_json()["between"] == nlohmann::json({"batchnorm", "dropout", "dropout", "batchnorm"}));
+  // A value without a name is refused, not written as "?" or built as no layer.
+  FcnnOptions unnamed;
+  unnamed.hidden = {8};
+  unnamed.between = {static_cast<FcnnBetween>(7)};
+  CHECK_THROWS_WITH(unnamed.to_json(), Catch::Contains("model.between") && Catch::Contains("no name"));
+  CHECK_THROWS_AS(Fcnn(unnamed, io_of(3), 1), ConfigError);
+  unnamed.between = {};
+  CHECK_THROWS_WITH(Fcnn(unnamed, io_of(3), 1), Catch::Contains("one entry per hidden layer"));
+}
+
 TEST_CASE("FCNN: gradients through every layer (eval mode)", "[models][fcnn][grad]") {
-  Fcnn f(FcnnOptions{{6, 5}, {"batchnorm", "dropout"}, 0.3f, 0.1f}, io_of(3, 2), 4);
+  Fcnn f(FcnnOptions{{6, 5}, {FcnnBetween::kBatchNorm, FcnnBetween::kDropout}, 0.3f, 0.1f}, io_of(3, 2), 4);
   Rng rng(12);
   randomize(f, rng);
   f.eval();

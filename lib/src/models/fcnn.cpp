@@ -1,5 +1,8 @@
 #include "handretarget/models/fcnn.h"
 
+#include <algorithm>
+#include <iterator>
+
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/ops/matmul.h"
@@ -7,31 +10,57 @@
 
 namespace handretarget {
 
+namespace {
+
+std::string between_names() {
+  std::string known;
+  for (const auto& n : kFcnnBetweenNames) known += std::string(known.empty() ? "" : ", ") + n.name;
+  return known;
+}
+
+// The name a file and a config give the value; a value without one (a cast integer, or an
+// enumerator added without its name) is refused rather than written as "?".
+const char* between_name(FcnnBetween b) {
+  for (const auto& n : kFcnnBetweenNames) {
+    if (n.value == b) return n.name;
+  }
+  throw ConfigError("model.between: value " + std::to_string(static_cast<int>(b)) + " has no name (one of " +
+                    between_names() + ")");
+}
+
+}  // namespace
+
 FcnnOptions FcnnOptions::from_json(const nlohmann::json& j, const std::string& path) {
   JsonReader r(j, path);
   FcnnOptions o;
   r.get<std::string>("type", "fcnn");
   o.hidden = r.get_int_list<Index>("hidden", o.hidden, 1, kMaxLayerWidth, 1, kMaxHiddenLayers);
-  o.between = r.get<std::vector<std::string>>("between", o.between);
+  std::vector<std::string> names_read;
+  for (FcnnBetween b : o.between) names_read.emplace_back(enum_name(b, kFcnnBetweenNames));
+  names_read = r.get<std::vector<std::string>>("between", names_read);
   o.dropout = static_cast<float>(r.get_number("dropout", o.dropout, Range::closed_open(0, 1)));
   o.leaky_slope = static_cast<float>(r.get_number("leaky_slope", o.leaky_slope, Range::closed(0, 1)));
   r.finish();
-  if (o.between.size() != o.hidden.size()) {
+  if (names_read.size() != o.hidden.size()) {
     r.fail("between", "needs one entry per hidden layer (" + std::to_string(o.hidden.size()) +
-                          "), got " + std::to_string(o.between.size()));
+                          "), got " + std::to_string(names_read.size()));
   }
-  for (const auto& b : o.between) {
-    if (b != "batchnorm" && b != "dropout" && b != "none") {
-      r.fail("between", "'" + b + "' is not one of batchnorm, dropout, none");
-    }
+  o.between.clear();
+  for (const auto& name : names_read) {
+    const auto* it = std::find_if(std::begin(kFcnnBetweenNames), std::end(kFcnnBetweenNames),
+                                  [&](const auto& n) { return name == n.name; });
+    if (it == std::end(kFcnnBetweenNames)) r.fail("between", "'" + name + "' is not one of " + between_names());
+    o.between.push_back(it->value);
   }
   return o;
 }
 
 nlohmann::json FcnnOptions::to_json() const {
+  std::vector<std::string> names;
+  for (FcnnBetween b : between) names.emplace_back(between_name(b));
   return {{"type", "fcnn"},
           {"hidden", hidden},
-          {"between", between},
+          {"between", names},
           {"dropout", dropout},
           {"leaky_slope", leaky_slope}};
 }
@@ -41,7 +70,7 @@ double parameter_count(const FcnnOptions& options, const ModelIo& io) {
   double in = double(io.frame_inputs) * double(io.context);
   for (std::size_t i = 0; i < options.hidden.size(); ++i) {
     const double h = double(options.hidden[i]);
-    parameters += in * h + h + (i < options.between.size() && options.between[i] == "batchnorm" ? 2 * h : 0);
+    parameters += in * h + h + (i < options.between.size() && options.between[i] == FcnnBetween::kBatchNorm ? 2 * h : 0);
     in = h;
   }
   return parameters + in * double(io.outputs) + double(io.outputs);
@@ -50,16 +79,21 @@ double parameter_count(const FcnnOptions& options, const ModelIo& io) {
 Fcnn::Fcnn(const FcnnOptions& options, const ModelIo& io, std::uint64_t seed)
     : options_(options), io_(io) {
   if (io.outputs <= 0) throw ConfigError("fcnn: the model needs at least one output");
+  if (options.between.size() != options.hidden.size()) {
+    throw ConfigError("fcnn: between needs one entry per hidden layer (" + std::to_string(options.hidden.size()) +
+                      "), got " + std::to_string(options.between.size()));
+  }
+  for (FcnnBetween b : options.between) between_name(b);
   Rng rng(seed);
   Index in = input_size();
   for (std::size_t i = 0; i < options.hidden.size(); ++i) {
     Block b;
     b.linear = std::make_unique<Linear>(LinearOptions{in, options.hidden[i], true}, rng);
     register_module("fc" + std::to_string(i), *b.linear);
-    if (options.between[i] == "batchnorm") {
+    if (options.between[i] == FcnnBetween::kBatchNorm) {
       b.norm = std::make_unique<BatchNorm1d>(BatchNormOptions{options.hidden[i]});
       register_module("bn" + std::to_string(i), *b.norm);
-    } else if (options.between[i] == "dropout") {
+    } else if (options.between[i] == FcnnBetween::kDropout) {
       // Each dropout layer draws its masks from its own stream derived from the model seed.
       b.drop = std::make_unique<Dropout>(DropoutOptions{options.dropout, seed * 1000003ULL + i + 1});
       register_module("drop" + std::to_string(i), *b.drop);

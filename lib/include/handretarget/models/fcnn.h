@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "handretarget/core/json_reader.h"
 #include "handretarget/models/model.h"
 #include "handretarget/nn/batch_norm.h"
 #include "handretarget/nn/dropout.h"
@@ -15,9 +16,15 @@
 
 namespace handretarget {
 
+// The layer after a hidden layer's activation; the model file and configs name it.
+enum class FcnnBetween { kBatchNorm, kDropout, kNone };
+inline constexpr EnumName<FcnnBetween> kFcnnBetweenNames[] = {
+    {FcnnBetween::kBatchNorm, "batchnorm"}, {FcnnBetween::kDropout, "dropout"}, {FcnnBetween::kNone, "none"}};
+
 struct FcnnOptions {
   std::vector<Index> hidden = {512, 256, 128, 64};
-  std::vector<std::string> between = {"batchnorm", "dropout", "dropout", "batchnorm"};
+  std::vector<FcnnBetween> between = {FcnnBetween::kBatchNorm, FcnnBetween::kDropout, FcnnBetween::kDropout,
+                                      FcnnBetween::kBatchNorm};
   float dropout = 0.3f;
   float leaky_slope = 0.01f;
 
@@ -45,8 +52,8 @@ class Fcnn : public Model {
   // Read access to the layers.
   struct Block {
     std::unique_ptr<Linear> linear;
-    std::unique_ptr<BatchNorm1d> norm;  // set when between == "batchnorm"
-    std::unique_ptr<Dropout> drop;      // set when between == "dropout"
+    std::unique_ptr<BatchNorm1d> norm;  // set when between is kBatchNorm
+    std::unique_ptr<Dropout> drop;      // set when between is kDropout
   };
   const std::vector<Block>& blocks() const { return blocks_; }
   const Linear& output_layer() const { return *out_; }
