@@ -69,24 +69,55 @@ ModelIo model_io_from_json(const nlohmann::json& j, const std::string& path) {
   return io;
 }
 
+namespace {
+
+std::unique_ptr<Model> make_fcnn(const nlohmann::json& options, const ModelIo& io, std::uint64_t seed) {
+  const FcnnOptions o = FcnnOptions::from_json(options, "model");
+  std::unique_ptr<Model> model;
+  build_within_budget("fcnn", parameter_count(o, io), "model.hidden",
+                      [&] { model = std::make_unique<Fcnn>(o, io, seed); });
+  return model;
+}
+
+std::unique_ptr<Model> make_transformer(const nlohmann::json& options, const ModelIo& io, std::uint64_t seed) {
+  const TransformerOptions o = TransformerOptions::from_json(options, "model");
+  std::unique_ptr<Model> model;
+  build_within_budget("transformer", parameter_count(o, io), "model (d_model, ff, layers, embed_hidden, head_hidden)",
+                      [&] { model = std::make_unique<HandTransformer>(o, io, seed); });
+  return model;
+}
+
+using ModelFactory = std::unique_ptr<Model> (*)(const nlohmann::json&, const ModelIo&, std::uint64_t);
+
+struct ModelEntry {
+  const char* type;  // the options' "type", Model::kind()
+  ModelFactory make;
+};
+
+// The model registry, as the encodings' (data/encoding.cpp). To add an architecture, add one
+// line here (and its #include above). The factory reads the whole options object strictly
+// (unknown keys are ConfigErrors naming them) and builds through build_within_budget.
+const ModelEntry kModels[] = {
+    {"fcnn", &make_fcnn},
+    {"transformer", &make_transformer},
+};
+
+std::string known_types() {
+  std::string out;
+  for (const ModelEntry& e : kModels) out += std::string(out.empty() ? "" : ", ") + e.type;
+  return out;
+}
+
+}  // namespace
+
 std::unique_ptr<Model> make_model(const nlohmann::json& options, const ModelIo& io,
                                   std::uint64_t seed) {
   if (!options.is_object()) throw ConfigError("model: expected a JSON object");
   const std::string type = options.value("type", std::string("fcnn"));
-  std::unique_ptr<Model> model;
-  if (type == "fcnn") {
-    const FcnnOptions o = FcnnOptions::from_json(options, "model");
-    build_within_budget("fcnn", parameter_count(o, io), "model.hidden",
-                        [&] { model = std::make_unique<Fcnn>(o, io, seed); });
-  } else if (type == "transformer") {
-    const TransformerOptions o = TransformerOptions::from_json(options, "model");
-    build_within_budget("transformer", parameter_count(o, io), "model (d_model, ff, layers, embed_hidden, head_hidden)",
-                        [&] { model = std::make_unique<HandTransformer>(o, io, seed); });
-  } else {
-    // Further architectures register here.
-    throw ConfigError("model.type: '" + type + "' is not one of fcnn, transformer");
+  for (const ModelEntry& e : kModels) {
+    if (type == e.type) return e.make(options, io, seed);
   }
-  return model;
+  throw ConfigError("model.type: '" + type + "' is not one of " + known_types());
 }
 
 std::unique_ptr<Model> model_from_architecture(const nlohmann::json& architecture) {
