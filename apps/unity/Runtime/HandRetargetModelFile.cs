@@ -36,6 +36,54 @@ namespace HandRetarget
         public const uint NewestVersion = 2;
         static readonly byte[] Magic = { (byte)'H', (byte)'R', (byte)'T', (byte)'M', (byte)'O', (byte)'D', (byte)'E', (byte)'L' };
 
+        // What the header reader keeps in memory: a header may be 100 MiB (the C++ cap), but
+        // prediction reads a few records of it. The largest valid model (256 encoder layers and
+        // an autoencoder of 256 hidden layers: about 5,200 tensor records, a 90 x 90 PCA) has
+        // under 50,000 values and 400,000 characters there; the limits bound the tree at about
+        // 30 MB whatever the file holds.
+        public const int MaxKeptValues = 1 << 18;
+        public const int MaxKeptChars = 1 << 21;
+        internal const string OutsideFloat = "outside the float32 range prediction computes in (magnitude at most 3.40282347e+38)";
+
+        // Keeps the records prediction reads (as the C++ loader reads them, lib/src/io): of the
+        // records whose other keys C++ ignores, only the keys read are kept, the rest are checked
+        // (syntax; float range where C++'s check_float_range walks them) and dropped; "training"
+        // and unknown top-level keys are checked for syntax only. Records whose unknown keys are
+        // refused (layout, encoding, architecture, the autoencoder) are kept whole for the
+        // refusal to name the key; the value limits bound them.
+        sealed class HeaderPolicy : JsonKeepPolicy
+        {
+            public static readonly HeaderPolicy Instance = new HeaderPolicy();
+
+            static readonly Dictionary<string, string[]> Read = new Dictionary<string, string[]>(StringComparer.Ordinal)
+            {
+                { "", new[] { "format", "layout", "encoding", "scaler", "architecture", "synergy", "preprocessing", "tensors", "data_bytes", "data_crc32" } },
+                { "scaler", new[] { "type", "mean", "scale" } },
+                { "synergy", new[] { "mode", "pca", "autoencoder" } },
+                { "synergy.pca", new[] { "type", "n_components", "n_features", "mean", "components", "explained_variance", "full_variance_ratio" } },
+                { "preprocessing", new[] { "context" } },
+                { "tensors[]", new[] { "name", "shape", "offset" } },
+            };
+
+            // check_float_range walks these records whole; the top level and tensor records it does not.
+            static bool FloatChecked(string path) { return path == "scaler" || path == "synergy" || path == "synergy.pca" || path == "preprocessing"; }
+
+            public override JsonKeep Member(string path, string key)
+            {
+                string[] keys;
+                if (!Read.TryGetValue(path, out keys)) return JsonKeep.Keep;
+                if (key != null && Array.IndexOf(keys, key) >= 0) return JsonKeep.Keep;
+                return FloatChecked(path) ? JsonKeep.SkipCheckFloat : JsonKeep.Skip;
+            }
+
+            public override JsonKeep Element(string path)
+            {
+                // Such a record as an array: C++ refuses it (or, for preprocessing, only walks it).
+                if (!Read.ContainsKey(path)) return JsonKeep.Keep;
+                return FloatChecked(path) ? JsonKeep.SkipCheckFloat : JsonKeep.Skip;
+            }
+        }
+
         public uint Version;
         public JsonValue Header;
         public List<ModelTensor> Tensors = new List<ModelTensor>();  // in header order
@@ -118,7 +166,16 @@ namespace HandRetarget
             int h = (int)headerLen;
             try
             {
-                file.Header = StrictJson.Parse(bytes, PrefixBytes, h);
+                file.Header = StrictJson.Parse(bytes, PrefixBytes, h, HeaderPolicy.Instance, MaxKeptValues, MaxKeptChars);
+            }
+            catch (StrictJson.FloatRangeException e)
+            {
+                throw Fail(name, "header." + e.Path + " is " + e.Text + ", " + OutsideFloat);
+            }
+            catch (StrictJson.LimitException e)
+            {
+                throw Fail(name, "header byte " + e.Offset + ": " + e.Message + " (of the records prediction reads, this reader keeps at most " +
+                                 MaxKeptValues + " JSON values and " + MaxKeptChars + " characters; the largest valid model has under 50,000 values)");
             }
             catch (StrictJson.ParseException e)
             {

@@ -143,15 +143,51 @@ namespace HandRetarget
         }
     }
 
+    // What Parse does with one value, chosen by its path: keep it in the tree, or only check it
+    // (its syntax, its numbers' double range, and with SkipCheckFloat their float range too) and
+    // drop it, so that parts of a text nobody reads cost no memory.
+    public enum JsonKeep { Keep, Skip, SkipCheckFloat }
+
+    // Chooses, per value, whether Parse keeps it. Paths are "" for the top level, then
+    // "scaler", "scaler.mean", "tensors[]" (any element of "tensors"), "tensors[].name", ...
+    public abstract class JsonKeepPolicy
+    {
+        // The value of member key of the object at path; key is null when longer than the
+        // parser's MaxKeyChars (so it cannot be any key a reader looks up).
+        public abstract JsonKeep Member(string path, string key);
+        // An element of the array at path.
+        public abstract JsonKeep Element(string path);
+    }
+
     public static class StrictJson
     {
-        public const int MaxDepth = 256;
+        // As the C++ loader's limit (kMaxHeaderDepth in lib/src/io/model_file.cpp).
+        public const int MaxDepth = 64;
 
-        public sealed class ParseException : FormatException
+        public class ParseException : FormatException
         {
             // Byte offset into the parsed range where the problem is.
             public long Offset { get; private set; }
             public ParseException(string message, long offset) : base(message) { Offset = offset; }
+        }
+
+        // A kept part of the text is larger than the limits Parse was given.
+        public sealed class LimitException : ParseException
+        {
+            public LimitException(string message, long offset) : base(message, offset) { }
+        }
+
+        // A number in a SkipCheckFloat part is finite in double but beyond float's range.
+        public sealed class FloatRangeException : ParseException
+        {
+            public string Path { get; private set; }  // "scaler.extra[2]"
+            public string Text { get; private set; }  // the number as written
+            public FloatRangeException(string path, string text, long offset)
+                : base(path + " is " + text + ", outside float's range", offset)
+            {
+                Path = path;
+                Text = text;
+            }
         }
 
         public static JsonValue Parse(string text)
@@ -163,15 +199,28 @@ namespace HandRetarget
         // Parses bytes[offset .. offset + count) as one JSON value.
         public static JsonValue Parse(byte[] bytes, int offset, int count)
         {
+            return Parse(bytes, offset, count, null, int.MaxValue, int.MaxValue);
+        }
+
+        // The same, keeping only what policy (null: everything) keeps, and at most maxValues
+        // values and maxChars characters of strings and keys in all (LimitException past them;
+        // a kept key or string longer than MaxKeyChars is one too). Memory is then bounded by
+        // the limits, whatever the text's size.
+        public static JsonValue Parse(byte[] bytes, int offset, int count, JsonKeepPolicy policy, int maxValues, int maxChars)
+        {
             if (bytes == null) throw new ArgumentNullException("bytes");
             if (offset < 0 || count < 0 || count > bytes.Length - offset) throw new ArgumentOutOfRangeException("count");
-            var p = new Parser(bytes, offset, offset + count);
+            var p = new Parser(bytes, offset, offset + count, policy, maxValues, maxChars);
             p.SkipSpace();
-            JsonValue v = p.Value(0);
+            JsonValue v = p.Value(0, "");
             p.SkipSpace();
             if (p.pos != p.end) throw p.Fail("unexpected text after the JSON value");
             return v;
         }
+
+        // Longest key or string kept when a policy is given (a header's longest legitimate one,
+        // a tensor name, has under 64 characters).
+        public const int MaxKeyChars = 1024;
 
         sealed class Parser
         {
@@ -180,13 +229,28 @@ namespace HandRetarget
             internal readonly int end;
             internal int pos;
             readonly StringBuilder sb = new StringBuilder();
+            readonly JsonKeepPolicy policy;
+            readonly int maxStringChars;
+            int valuesLeft, charsLeft;
+            // Inside a skipped value: per nesting level, where its key starts (-1: an array
+            // element) and the element index, to name a number that fails the float check.
+            readonly int[] skipKeyAt = new int[MaxDepth + 2];
+            readonly int[] skipIndex = new int[MaxDepth + 2];
+            // The skipped root: the member whose key starts at skipBaseKeyAt of the object at
+            // skipBase, or element skipBaseIndex of the array at skipBase.
+            string skipBase;
+            int skipBaseKeyAt, skipBaseIndex;
 
-            internal Parser(byte[] bytes, int start, int end)
+            internal Parser(byte[] bytes, int start, int end, JsonKeepPolicy policy, int maxValues, int maxChars)
             {
                 b = bytes;
                 this.start = start;
                 this.end = end;
                 pos = start;
+                this.policy = policy;
+                valuesLeft = maxValues;
+                charsLeft = maxChars;
+                maxStringChars = policy != null ? MaxKeyChars : int.MaxValue;
             }
 
             internal ParseException Fail(string what) { return Fail(what, pos); }
@@ -197,22 +261,49 @@ namespace HandRetarget
                 while (pos < end && (b[pos] == ' ' || b[pos] == '\t' || b[pos] == '\n' || b[pos] == '\r')) ++pos;
             }
 
-            internal JsonValue Value(int depth)
+            void Count()
+            {
+                if (--valuesLeft < 0) throw new LimitException("more JSON values than the reader keeps", pos - start);
+            }
+
+            string Kept(string s, int at)
+            {
+                if (s == null) throw new LimitException("a string longer than " + maxStringChars + " characters", at - start);
+                charsLeft -= s.Length;
+                if (charsLeft < 0) throw new LimitException("more characters of strings than the reader keeps", at - start);
+                return s;
+            }
+
+            // A kept value at path.
+            internal JsonValue Value(int depth, string path)
             {
                 if (pos >= end) throw Fail("unexpected end of the JSON text");
+                Count();
                 byte c = b[pos];
                 switch (c)
                 {
-                    case (byte)'{': return Object(depth + 1);
-                    case (byte)'[': return Array(depth + 1);
-                    case (byte)'"': return JsonValue.MakeString(String());
+                    case (byte)'{': return Object(depth + 1, path);
+                    case (byte)'[': return Array(depth + 1, path);
+                    case (byte)'"': { int at = pos; return JsonValue.MakeString(Kept(String(true), at)); }
                     case (byte)'t': Literal("true"); return JsonValue.MakeBool(true);
                     case (byte)'f': Literal("false"); return JsonValue.MakeBool(false);
                     case (byte)'n': Literal("null"); return JsonValue.MakeNull();
                     default:
-                        if (c == '-' || (c >= '0' && c <= '9')) return Number();
+                        if (c == '-' || (c >= '0' && c <= '9')) return Number(true, false, 0);
                         throw Fail("unexpected character '" + Printable(c) + "'");
                 }
+            }
+
+            // A value at path that policy chose for the member (its key at keyAt) or the element
+            // index of the container at parent: kept, or checked and dropped.
+            JsonValue Child(JsonKeep keep, int depth, string path, string parent, int keyAt, int index)
+            {
+                if (keep == JsonKeep.Keep) return Value(depth, path);
+                skipBase = parent;
+                skipBaseKeyAt = keyAt;
+                skipBaseIndex = index;
+                Skip(depth, 0, keep == JsonKeep.SkipCheckFloat);
+                return null;
             }
 
             static string Printable(byte c)
@@ -229,7 +320,7 @@ namespace HandRetarget
                 pos += word.Length;
             }
 
-            JsonValue Object(int depth)
+            JsonValue Object(int depth, string path)
             {
                 if (depth > MaxDepth) throw Fail("nesting deeper than " + MaxDepth + " levels");
                 ++pos;  // '{'
@@ -241,13 +332,25 @@ namespace HandRetarget
                     SkipSpace();
                     if (pos >= end || b[pos] != '"') throw Fail("expected a string key");
                     int keyAt = pos;
-                    string key = String();
+                    string key = String(true);
                     SkipSpace();
                     if (pos >= end || b[pos] != ':') throw Fail("expected ':' after an object key");
                     ++pos;
                     SkipSpace();
-                    JsonValue v = Value(depth);
-                    if (!o.TryAdd(key, v)) throw Fail("duplicate key \"" + key + "\"", keyAt);
+                    JsonKeep keep = policy == null ? JsonKeep.Keep : policy.Member(path, key);
+                    if (keep == JsonKeep.Keep)
+                    {
+                        Kept(key, keyAt);
+                        string child = path.Length == 0 ? key : path + "." + key;
+                        JsonValue v = Value(depth, child);
+                        if (!o.TryAdd(key, v)) throw Fail("duplicate key \"" + key + "\"", keyAt);
+                    }
+                    else
+                    {
+                        // Only what is kept can be read, so only kept keys must be unique (as
+                        // nlohmann::json, the C++ reader takes duplicates anywhere).
+                        Child(keep, depth, null, path, keyAt, -1);
+                    }
                     SkipSpace();
                     if (pos >= end) throw Fail("unexpected end inside an object");
                     if (b[pos] == ',') { ++pos; continue; }
@@ -256,23 +359,99 @@ namespace HandRetarget
                 }
             }
 
-            JsonValue Array(int depth)
+            JsonValue Array(int depth, string path)
             {
                 if (depth > MaxDepth) throw Fail("nesting deeper than " + MaxDepth + " levels");
                 ++pos;  // '['
                 JsonValue a = JsonValue.MakeArray();
                 SkipSpace();
                 if (pos < end && b[pos] == ']') { ++pos; return a; }
-                for (;;)
+                JsonKeep keep = policy == null ? JsonKeep.Keep : policy.Element(path);
+                string child = keep == JsonKeep.Keep && policy != null ? path + "[]" : path;
+                for (int i = 0; ; ++i)
                 {
                     SkipSpace();
-                    a.Add(Value(depth));
+                    JsonValue v = Child(keep, depth, child, path, -1, i);
+                    if (v != null) a.Add(v);
                     SkipSpace();
                     if (pos >= end) throw Fail("unexpected end inside an array");
                     if (b[pos] == ',') { ++pos; continue; }
                     if (b[pos] == ']') { ++pos; return a; }
                     throw Fail("expected ',' or ']' in an array");
                 }
+            }
+
+            // A dropped value: the same grammar, nothing built. level counts the nesting below
+            // the skipped value's root, for naming a number that fails the float check.
+            void Skip(int depth, int level, bool checkFloat)
+            {
+                if (pos >= end) throw Fail("unexpected end of the JSON text");
+                byte c = b[pos];
+                if (c == '{' || c == '[')
+                {
+                    bool obj = c == '{';
+                    if (depth + 1 > MaxDepth) throw Fail("nesting deeper than " + MaxDepth + " levels");
+                    ++pos;
+                    SkipSpace();
+                    byte close = obj ? (byte)'}' : (byte)']';
+                    if (pos < end && b[pos] == close) { ++pos; return; }
+                    for (int i = 0; ; ++i)
+                    {
+                        SkipSpace();
+                        skipIndex[level] = i;
+                        skipKeyAt[level] = -1;
+                        if (obj)
+                        {
+                            if (pos >= end || b[pos] != '"') throw Fail("expected a string key");
+                            skipKeyAt[level] = pos;
+                            String(false);
+                            SkipSpace();
+                            if (pos >= end || b[pos] != ':') throw Fail("expected ':' after an object key");
+                            ++pos;
+                            SkipSpace();
+                        }
+                        Skip(depth + 1, level + 1, checkFloat);
+                        SkipSpace();
+                        if (pos >= end) throw Fail(obj ? "unexpected end inside an object" : "unexpected end inside an array");
+                        if (b[pos] == ',') { ++pos; continue; }
+                        if (b[pos] == close) { ++pos; return; }
+                        throw Fail(obj ? "expected ',' or '}' in an object" : "expected ',' or ']' in an array");
+                    }
+                }
+                switch (c)
+                {
+                    case (byte)'"': String(false); return;
+                    case (byte)'t': Literal("true"); return;
+                    case (byte)'f': Literal("false"); return;
+                    case (byte)'n': Literal("null"); return;
+                    default:
+                        if (c == '-' || (c >= '0' && c <= '9')) { Number(false, checkFloat, level); return; }
+                        throw Fail("unexpected character '" + Printable(c) + "'");
+                }
+            }
+
+            // The key whose opening quote is at at, decoded (pos is left where it was).
+            string DecodeKey(int at)
+            {
+                int saved = pos;
+                pos = at;
+                string s = String(true);
+                pos = saved;
+                return s ?? "<key of more than " + maxStringChars + " characters>";
+            }
+
+            // The path of the number being skipped at nesting level levels below the skip root.
+            string SkipPath(int levels)
+            {
+                var p = new StringBuilder(skipBase);
+                if (skipBaseKeyAt >= 0) p.Append(p.Length > 0 ? "." : "").Append(DecodeKey(skipBaseKeyAt));
+                else p.Append('[').Append(skipBaseIndex).Append(']');
+                for (int l = 0; l < levels; ++l)
+                {
+                    if (skipKeyAt[l] >= 0) p.Append('.').Append(DecodeKey(skipKeyAt[l]));
+                    else p.Append('[').Append(skipIndex[l]).Append(']');
+                }
+                return p.ToString();
             }
 
             int Hex4()
@@ -289,31 +468,44 @@ namespace HandRetarget
                 return v;
             }
 
-            string String()
+            // The string at pos, validated; build: its text, or null if longer than
+            // maxStringChars (then nothing past that is stored, but all of it is validated).
+            string String(bool build)
             {
                 ++pos;  // '"'
                 sb.Length = 0;
+                bool keep = build;
                 for (;;)
                 {
+                    if (keep && sb.Length > maxStringChars)
+                    {
+                        keep = false;
+                        sb.Length = 0;
+                    }
                     if (pos >= end) throw Fail("unterminated string");
                     byte c = b[pos];
-                    if (c == '"') { ++pos; return sb.ToString(); }
+                    if (c == '"')
+                    {
+                        ++pos;
+                        return keep ? sb.ToString() : null;
+                    }
                     if (c < 0x20) throw Fail("unescaped control character in a string");
                     if (c == '\\')
                     {
                         ++pos;
                         if (pos >= end) throw Fail("unterminated string");
                         byte e = b[pos++];
+                        char ch;
                         switch (e)
                         {
-                            case (byte)'"': sb.Append('"'); break;
-                            case (byte)'\\': sb.Append('\\'); break;
-                            case (byte)'/': sb.Append('/'); break;
-                            case (byte)'b': sb.Append('\b'); break;
-                            case (byte)'f': sb.Append('\f'); break;
-                            case (byte)'n': sb.Append('\n'); break;
-                            case (byte)'r': sb.Append('\r'); break;
-                            case (byte)'t': sb.Append('\t'); break;
+                            case (byte)'"': ch = '"'; break;
+                            case (byte)'\\': ch = '\\'; break;
+                            case (byte)'/': ch = '/'; break;
+                            case (byte)'b': ch = '\b'; break;
+                            case (byte)'f': ch = '\f'; break;
+                            case (byte)'n': ch = '\n'; break;
+                            case (byte)'r': ch = '\r'; break;
+                            case (byte)'t': ch = '\t'; break;
                             case (byte)'u':
                             {
                                 int at = pos - 2;
@@ -324,29 +516,30 @@ namespace HandRetarget
                                     pos += 2;
                                     int lo = Hex4();
                                     if (lo < 0xDC00 || lo > 0xDFFF) throw Fail("unpaired high surrogate escape", at);
-                                    sb.Append((char)u).Append((char)lo);
+                                    if (keep) sb.Append((char)u).Append((char)lo);
+                                    continue;
                                 }
-                                else if (u >= 0xDC00 && u <= 0xDFFF)
-                                {
-                                    throw Fail("unpaired low surrogate escape", at);
-                                }
-                                else
-                                {
-                                    sb.Append((char)u);
-                                }
+                                if (u >= 0xDC00 && u <= 0xDFFF) throw Fail("unpaired low surrogate escape", at);
+                                ch = (char)u;
                                 break;
                             }
                             default: throw Fail("invalid escape '\\" + Printable(e) + "'", pos - 2);
                         }
+                        if (keep) sb.Append(ch);
                         continue;
                     }
-                    if (c < 0x80) { sb.Append((char)c); ++pos; continue; }
-                    Utf8();
+                    if (c < 0x80)
+                    {
+                        if (keep) sb.Append((char)c);
+                        ++pos;
+                        continue;
+                    }
+                    Utf8(keep);
                 }
             }
 
             // One multi-byte UTF-8 sequence at pos, validated (RFC 3629).
-            void Utf8()
+            void Utf8(bool keep)
             {
                 int at = pos;
                 byte c = b[pos];
@@ -364,6 +557,7 @@ namespace HandRetarget
                 }
                 if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) throw Fail("invalid UTF-8 sequence", at);
                 pos += n + 1;
+                if (!keep) return;
                 if (cp >= 0x10000)
                 {
                     cp -= 0x10000;
@@ -375,7 +569,10 @@ namespace HandRetarget
                 }
             }
 
-            JsonValue Number()
+            // The number at pos. build: its value; otherwise only checked (checkFloat: also
+            // within float's range, else a FloatRangeException naming it, level levels below
+            // the skipped root).
+            JsonValue Number(bool build, bool checkFloat, int level)
             {
                 int s = pos;
                 bool negative = false;
@@ -390,22 +587,44 @@ namespace HandRetarget
                 {
                     while (pos < end && b[pos] >= '0' && b[pos] <= '9') ++pos;
                 }
+                // The decimal exponent of the leading digit, for a skipped number: below 38 it is
+                // within float's range (and double's) and is not parsed.
+                // (long.MinValue: every digit so far is 0.)
+                int intStart = s + (negative ? 1 : 0);
+                long magnitude = b[intStart] == '0' ? long.MinValue : pos - intStart - 1;
                 bool integral = true;
                 if (pos < end && b[pos] == '.')
                 {
                     integral = false;
                     ++pos;
                     if (pos >= end || b[pos] < '0' || b[pos] > '9') throw Fail("expected a digit after '.'");
+                    int fracStart = pos;
                     while (pos < end && b[pos] >= '0' && b[pos] <= '9') ++pos;
+                    if (magnitude == long.MinValue)
+                    {
+                        // 0.000ddd: the first non-zero fraction digit leads.
+                        for (int k = fracStart; k < pos; ++k)
+                        {
+                            if (b[k] != '0') { magnitude = -(k - fracStart + 1); break; }
+                        }
+                    }
                 }
                 if (pos < end && (b[pos] == 'e' || b[pos] == 'E'))
                 {
                     integral = false;
                     ++pos;
+                    bool minus = pos < end && b[pos] == '-';
                     if (pos < end && (b[pos] == '+' || b[pos] == '-')) ++pos;
                     if (pos >= end || b[pos] < '0' || b[pos] > '9') throw Fail("expected a digit in the exponent");
-                    while (pos < end && b[pos] >= '0' && b[pos] <= '9') ++pos;
+                    long e = 0;
+                    while (pos < end && b[pos] >= '0' && b[pos] <= '9')
+                    {
+                        if (e < 1000000000L) e = e * 10 + (b[pos] - '0');
+                        ++pos;
+                    }
+                    if (magnitude != long.MinValue) magnitude += minus ? -e : e;
                 }
+                if (!build && magnitude < 38) return null;
                 string text = Encoding.ASCII.GetString(b, s, pos - s);
                 double d;
                 // .NET Framework's parser throws OverflowException past double's range, .NET Core
@@ -419,6 +638,11 @@ namespace HandRetarget
                     throw Fail("number " + text + " is out of the range of a double", s);
                 }
                 if (double.IsInfinity(d) || double.IsNaN(d)) throw Fail("number " + text + " is out of the range of a double", s);
+                if (!build)
+                {
+                    if (checkFloat && !(Math.Abs(d) <= float.MaxValue)) throw new FloatRangeException(SkipPath(level), text, s - start);
+                    return null;
+                }
                 bool isUnsigned = false, isInteger = false;
                 ulong u = 0;
                 long i = 0;
