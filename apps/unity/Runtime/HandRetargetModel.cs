@@ -16,6 +16,7 @@
 // each stream is single-threaded and holds its own history and scratch memory.
 using System;
 using System.Collections.Generic;
+using System.Globalization;
 using System.IO;
 using System.Text;
 
@@ -24,7 +25,12 @@ namespace HandRetarget
     public sealed class HandRetargetModel
     {
         public const int GloveInputs = 4;
-        public const int MaxContext = 1024;
+        // The C++ loader's limits (lib/include/handretarget/models/model.h): frames per sample,
+        // the width of any layer, hidden or encoder layers, and a network's parameters.
+        public const int MaxContext = 256;
+        public const int MaxLayerWidth = 65536;
+        public const int MaxHiddenLayers = 256;
+        public const double MaxParameters = 268435456.0;  // 2^28
 
         // 9 per finger: 3 joints x (x, y, z), finger-major in layout order.
         public int AngleCount { get; private set; }
@@ -136,6 +142,13 @@ namespace HandRetarget
                 if (file.Version == 1)
                     m.Warning = name + ": unprotected header: a version 1 file has no checksum over its header (only its data is checked); re-save it with a current handretarget-train to get one";
                 m.Kernel = kernel;
+                // The parts prediction reads; "training" is for people and is not used (the
+                // parts of these records the reader did not keep were checked as it read them).
+                foreach (string key in new[] { "layout", "encoding", "scaler", "synergy", "preprocessing", "architecture" })
+                {
+                    JsonValue part = file.Header.Get(key);
+                    if (part != null) CheckFloatRange(part, "header." + key);
+                }
                 ReadLayout(new Rec(Field("layout"), "header.layout", this));
                 ReadEncoding(new Rec(Field("encoding"), "header.encoding", this));
                 ReadScaler(new Rec(Field("scaler"), "header.scaler", this));
@@ -146,6 +159,15 @@ namespace HandRetarget
                 JsonValue syn = file.Header.Get("synergy");
                 if (syn != null) synergy = ReadSynergy(new Rec(syn, "header.synergy", this), out pcaComponents);
                 m.SynergyMode = synergy;
+                // Training windows and the network both used T frames; two different values mean
+                // one of them was altered, and the stream history would be built for the wrong one.
+                JsonValue pre = file.Header.Get("preprocessing");
+                JsonValue preContext = pre != null ? pre.Get("context") : null;
+                if (preContext != null && (!preContext.IsInteger || preContext.Integer != io.Context))
+                {
+                    throw Fail("header.preprocessing.context is " + preContext.Dump() + " but header.architecture.io.context is " + io.Context +
+                               "; they must be the same number of frames");
+                }
                 if (m.Scaler.Count != encodedCount)
                     throw Fail("scaler has " + m.Scaler.Count + " columns, the encoding has " + encodedCount);
                 bool components = synergy == "pca-output";
@@ -156,6 +178,7 @@ namespace HandRetarget
                                (components ? "the PCA (synergy mode pca-output) has " : "the encoding expects ") + expectedOutputs);
                 }
                 CheckTensors();
+                CheckRunningVariances();
                 m.Net = m.Kind == "fcnn" ? BuildFcnn(arch, io) : BuildTransformer(arch, io);
                 var s = new StringBuilder();
                 s.Append(m.Kind).Append(", ").Append(m.AngleCount).Append(" angles (").Append(m.Fingers).Append("), ")
@@ -165,6 +188,51 @@ namespace HandRetarget
                 else if (synergy != "none") s.Append(", trained with synergy ").Append(synergy);
                 m.Summary = s.ToString();
                 return m;
+            }
+
+            // Prediction runs in float32: a header number finite in double but beyond float's
+            // range (a scaler mean of 1e308, a leaky slope of 1e308) turns into Inf there and every
+            // reply with it (as check_float_range in lib/src/io/trained_model.cpp).
+            // A path is made for containers and for a failing number only: arrays of numbers are
+            // checked without allocating.
+            void CheckFloatRange(JsonValue v, string path)
+            {
+                if (v.IsNumber)
+                {
+                    if (!InFloatRange(v)) throw Fail(path + " is " + v.Dump() + ", " + ModelFile.OutsideFloat);
+                }
+                else if (v.IsArray)
+                {
+                    for (int i = 0; i < v.Count; ++i)
+                    {
+                        if (!v[i].IsNumber || !InFloatRange(v[i])) CheckFloatRange(v[i], path + "[" + i + "]");
+                    }
+                }
+                else if (v.IsObject)
+                {
+                    foreach (string k in v.Keys) CheckFloatRange(v.Get(k), path + "." + k);
+                }
+            }
+
+            static bool InFloatRange(JsonValue number) { return Math.Abs(number.Number) <= float.MaxValue; }
+
+            // Eval BatchNorm divides by sqrt(running_var + eps): a negative variance makes every
+            // reply NaN (check_model_values in lib/src/io/trained_model.cpp).
+            void CheckRunningVariances()
+            {
+                foreach (var e in expected)
+                {
+                    if (!e.Key.EndsWith("running_var", StringComparison.Ordinal)) continue;
+                    float[] values = tensors[e.Key].Values;
+                    for (int c = 0; c < values.Length; ++c)
+                    {
+                        if (!(values[c] >= 0f))
+                        {
+                            throw Fail("tensor '" + e.Key + "' holds " + values[c].ToString("R", CultureInfo.InvariantCulture) +
+                                       " at index " + c + ": a BatchNorm running variance must be >= 0");
+                        }
+                    }
+                }
             }
 
             // ---- layout, encoding, scaler
@@ -183,7 +251,7 @@ namespace HandRetarget
                 }
                 m.Fingers = letters;
                 m.AngleCount = 9 * letters.Length;
-                if (r.Has("n_angles") && r.Int("n_angles", 0) != m.AngleCount)
+                if (r.Has("n_angles") && r.StrictInt("n_angles") != m.AngleCount)
                     throw r.Fail("n_angles", "is " + r.Raw("n_angles").Dump() + " but letters \"" + letters + "\" give " + m.AngleCount);
                 r.Finish();
             }
@@ -286,6 +354,12 @@ namespace HandRetarget
                 for (int i = 0; i < mean.Length; ++i)
                 {
                     if (!(scale[i] > 0.0)) throw r.Fail("scale", "column " + i + ": scale must be finite and positive");
+                    // 1e-50 is positive in double and 0 in float32, where the scaler's inverse runs.
+                    if (!((float)scale[i] > 0f))
+                    {
+                        throw Fail("header.scaler.scale[" + i + "] is " + scale[i].ToString("R", CultureInfo.InvariantCulture) +
+                                   ", which is 0 in float32; a scale must be at least 1.40129846e-45");
+                    }
                 }
                 m.Scaler = new Scaler(mean, scale);
                 // Other keys are allowed here, as in the C++ reader.
@@ -303,7 +377,7 @@ namespace HandRetarget
                 {
                     var p = new Rec(r.Raw("pca"), r.Path + ".pca", this);
                     if (p.RequireString("type") != "PCA") throw p.Fail("type", "expected \"PCA\", got " + p.Raw("type").Dump());
-                    int k = p.RequireInt("n_components"), d = p.RequireInt("n_features");
+                    int k = p.RequireInt("n_components", int.MinValue, int.MaxValue), d = p.RequireInt("n_features", int.MinValue, int.MaxValue);
                     double[] mean = p.Numbers("mean"), comp = p.Numbers("components");
                     double[] ev = p.Numbers("explained_variance"), ratio = p.Numbers("full_variance_ratio");
                     if (k < 1 || d < 1 || k > d) throw p.Fail("n_components", k + " and n_features " + d + " must satisfy 1 <= k <= d");
@@ -324,9 +398,9 @@ namespace HandRetarget
                     // Not needed for prediction, but its tensors are in the file and must be complete.
                     var a = new Rec(r.Raw("autoencoder"), r.Path + ".autoencoder", this);
                     if (a.Has("type") && a.String("type", "") != "autoencoder") throw a.Fail("type", "expected \"autoencoder\"");
-                    int inputs = a.RequireInt("in");
-                    int[] hidden = a.Ints("hidden", new[] { 512, 256 });
-                    int latent = a.RequireInt("latent");
+                    int inputs = a.RequireInt("in", 1, MaxLayerWidth);
+                    int[] hidden = a.Ints("hidden", new[] { 512, 256 }, 1, MaxLayerWidth, 0, MaxHiddenLayers);
+                    int latent = a.RequireInt("latent", 1, MaxLayerWidth);
                     a.Finish();
                     if (inputs < 1) throw a.Fail("in", "must be positive");
                     if (latent < 1) throw a.Fail("latent", "must be positive");
@@ -363,27 +437,33 @@ namespace HandRetarget
                 Expect(prefix + ".bias", 1, outs, counted);
             }
 
+            // As the C++ build_within_budget: refused before any tensor is expected or allocated.
+            void CheckParameters(string kind, double parameters, string keys)
+            {
+                if (parameters > MaxParameters)
+                {
+                    throw Fail("header.architecture (" + keys + "): a " + kind + " of these sizes has " + parameters.ToString("N0", CultureInfo.InvariantCulture) +
+                               " parameters, more than the limit of " + MaxParameters.ToString("N0", CultureInfo.InvariantCulture));
+                }
+            }
+
             ModelIo ReadArchitecture(JsonValue arch)
             {
                 if (!arch.IsObject || !arch.Has("io")) throw Fail("header.architecture: expected an object with an 'io' record");
                 var ior = new Rec(arch.Get("io"), "header.architecture.io", this);
                 var io = new ModelIo
                 {
-                    FrameInputs = ior.RequireInt("frame_inputs"),
-                    Context = ior.RequireInt("context"),
-                    Outputs = ior.RequireInt("outputs"),
-                    FingerSizes = ior.Ints("finger_sizes", null)
+                    FrameInputs = ior.RequireInt("frame_inputs", 1, MaxLayerWidth),
+                    // No tensor's shape bounds the Transformer's context (the positions and every
+                    // stream's buffers grow with it): the C++ limit does.
+                    Context = ior.RequireInt("context", 1, MaxContext),
+                    Outputs = ior.RequireInt("outputs", 1, MaxLayerWidth),
                 };
-                if (io.FingerSizes == null) throw ior.Fail("finger_sizes", "missing required key");
+                ior.Raw("finger_sizes");
+                io.FingerSizes = ior.Ints("finger_sizes", null, 1, MaxLayerWidth, 0, 64);
                 ior.Finish();
-                if (io.FrameInputs <= 0 || io.Context <= 0 || io.Outputs <= 0)
-                    throw Fail("header.architecture.io: frame_inputs, context and outputs must be positive");
                 if (io.FrameInputs != GloveInputs)
                     throw Fail("the model takes " + io.FrameInputs + " inputs per frame; the glove protocol has " + GloveInputs);
-                // No tensor's shape bounds the Transformer's context (the positions and every
-                // stream's buffers grow with it), so a damaged header could ask for any size.
-                if (io.Context > MaxContext)
-                    throw Fail("header.architecture.io.context is " + io.Context + ", more than this runtime's " + MaxContext + " frames");
                 m.Context = io.Context;
                 var r = new Rec(arch, "header.architecture", this);
                 r.Used("io");
@@ -400,18 +480,24 @@ namespace HandRetarget
 
             void ReadFcnn(Rec r, ModelIo io)
             {
-                fcnnHidden = r.Ints("hidden", new[] { 512, 256, 128, 64 });
+                fcnnHidden = r.Ints("hidden", new[] { 512, 256, 128, 64 }, 1, MaxLayerWidth, 1, MaxHiddenLayers);
                 fcnnBetween = r.Strings("between", new[] { "batchnorm", "dropout", "dropout", "batchnorm" });
-                float dropout = r.Float("dropout", 0.3f);
-                fcnnSlope = r.Float("leaky_slope", 0.01f);
+                r.Float("dropout", 0.3f, 0, 1, true);
+                fcnnSlope = r.Float("leaky_slope", 0.01f, 0, 1, false);
                 r.Finish();
-                if (fcnnHidden.Length == 0) throw r.Fail("hidden", "needs at least one layer size");
-                foreach (int h in fcnnHidden) if (h <= 0) throw r.Fail("hidden", "layer sizes must be positive");
                 if (fcnnBetween.Length != fcnnHidden.Length)
                     throw r.Fail("between", "needs one entry per hidden layer (" + fcnnHidden.Length + "), got " + fcnnBetween.Length);
                 foreach (string b in fcnnBetween)
                     if (b != "batchnorm" && b != "dropout" && b != "none") throw r.Fail("between", "'" + b + "' is not one of batchnorm, dropout, none");
-                if (!(dropout >= 0.0f && dropout < 1.0f)) throw r.Fail("dropout", "must be in [0, 1)");
+                // As the C++ parameter_count(FcnnOptions, ModelIo), before any loop over the sizes.
+                double parameters = 0, width = (double)io.FrameInputs * io.Context;
+                for (int i = 0; i < fcnnHidden.Length; ++i)
+                {
+                    double h = fcnnHidden[i];
+                    parameters += width * h + h + (fcnnBetween[i] == "batchnorm" ? 2 * h : 0);
+                    width = h;
+                }
+                CheckParameters("fcnn", parameters + width * io.Outputs + io.Outputs, "hidden");
                 int ins = io.FrameInputs * io.Context;
                 for (int i = 0; i < fcnnHidden.Length; ++i)
                 {
@@ -432,26 +518,17 @@ namespace HandRetarget
 
             void ReadTransformer(Rec r, ModelIo io)
             {
-                tD = r.Int("d_model", 128);
-                tHeads = r.Int("heads", 4);
-                tLayers = r.Int("layers", 3);
-                tFf = r.Int("ff", 512);
-                float dropout = r.Float("dropout", 0.1f);
-                tEmbed = r.Int("embed_hidden", 64);
-                tHead = r.Int("head_hidden", 64);
-                tSynergy = r.Int("synergy_outputs", 0);
+                tD = r.Int("d_model", 128, 2, MaxLayerWidth);
+                tHeads = r.Int("heads", 4, 1, MaxLayerWidth);
+                tLayers = r.Int("layers", 3, 0, MaxHiddenLayers);
+                tFf = r.Int("ff", 512, 1, MaxLayerWidth);
+                r.Float("dropout", 0.1f, 0, 1, true);
+                tEmbed = r.Int("embed_hidden", 64, 1, MaxLayerWidth);
+                tHead = r.Int("head_hidden", 64, 1, MaxLayerWidth);
+                tSynergy = r.Int("synergy_outputs", 0, 0, MaxLayerWidth);
                 r.Finish();
-                if (tD <= 0 || tD % 2 != 0) throw r.Fail("d_model", "must be positive and even");
-                if (tHeads <= 0 || tD % tHeads != 0) throw r.Fail("heads", "must be positive and divide d_model");
-                if (tLayers < 0) throw r.Fail("layers", "must not be negative");
-                if (tFf <= 0) throw r.Fail("ff", "must be positive");
-                if (!(dropout >= 0.0f && dropout < 1.0f)) throw r.Fail("dropout", "must be in [0, 1)");
-                if (tEmbed <= 0) throw r.Fail("embed_hidden", "must be positive");
-                if (tHead <= 0) throw r.Fail("head_hidden", "must be positive");
-                if (tSynergy < 0) throw r.Fail("synergy_outputs", "must not be negative (0 = none)");
-                // Each layer has 16 tensors: bound the loop below by what the file can hold.
-                if (tLayers > file.Tensors.Count / 16)
-                    throw r.Fail("layers", tLayers + " layers need more tensors than the file's " + file.Tensors.Count);
+                if (tD % 2 != 0) throw r.Fail("d_model", "must be even (sin and cos positions), got " + tD);
+                if (tD % tHeads != 0) throw r.Fail("heads", tHeads + " does not divide d_model " + tD);
                 if (io.FingerSizes.Length == 0) throw Fail("header.architecture: transformer: io.finger_sizes is empty (one head per finger)");
                 long total = 0;
                 foreach (int s in io.FingerSizes)
@@ -463,9 +540,19 @@ namespace HandRetarget
                     throw Fail("header.architecture: transformer: synergy_outputs is " + tSynergy + " but io.outputs is " + io.Outputs + "; they must be equal");
                 if (tSynergy == 0 && io.Outputs != total)
                     throw Fail("header.architecture: transformer: io.outputs is " + io.Outputs + " but finger_sizes sum to " + total + "; without a synergy layer they must be equal");
+                // As the C++ parameter_count(TransformerOptions, ModelIo).
+                double pd = tD, pe = tEmbed, pf = tFf, ph = tHead;
+                Func<double, double, double> lin = (a, b) => a * b + b;
+                double n = lin(io.FrameInputs, pe) + lin(pe, pd) + 2 * pd + tLayers * (4 * lin(pd, pd) + lin(pd, pf) + lin(pf, pd) + 4 * pd);
+                foreach (int size in io.FingerSizes) n += lin(pd, ph) + lin(ph, size);
+                if (tSynergy > 0) n += lin(total, tSynergy);
+                CheckParameters("transformer", n, "d_model, ff, layers, embed_hidden, head_hidden");
+                // Each layer has 16 tensors: bound the loop below by what the file can hold.
+                if (tLayers > file.Tensors.Count / 16)
+                    throw r.Fail("layers", tLayers + " layers need more tensors than the file's " + file.Tensors.Count);
                 int d = tD;
                 Linear("embed.0", io.FrameInputs, tEmbed, true);
-                Linear("embed.2", tEmbed, d, true);
+                Linear("embed.2", tEmbed, tD, true);
                 Expect("embed.3.weight", 1, d, true);
                 Expect("embed.3.bias", 1, d, true);
                 for (int i = 0; i < tLayers; ++i)
@@ -585,20 +672,48 @@ namespace HandRetarget
                 }
                 public string String(string key, string fallback) { used.Add(key); return Has(key) ? RequireString(key) : fallback; }
 
-                public int RequireInt(string key)
+                // As the C++ JsonReader's require_int: an integer, or a number with an integral
+                // value such as 1e3, in lo..hi.
+                public int RequireInt(string key, int lo, int hi)
+                {
+                    JsonValue v = Raw(key);
+                    long x;
+                    if (!IntegralValue(v, out x) || x < lo || x > hi) throw Fail(key, "expected an integer in " + lo + ".." + hi + ", got " + v.Dump());
+                    return (int)x;
+                }
+                public int Int(string key, int fallback, int lo, int hi) { used.Add(key); return Has(key) ? RequireInt(key, lo, hi) : fallback; }
+
+                // A JSON integer only (nlohmann's is_number_integer: 45.0 is not one).
+                public int StrictInt(string key)
                 {
                     JsonValue v = Raw(key);
                     Typed(key, v.IsInteger && v.Integer >= int.MinValue && v.Integer <= int.MaxValue, "an integer");
                     return (int)v.Integer;
                 }
-                public int Int(string key, int fallback) { used.Add(key); return Has(key) ? RequireInt(key) : fallback; }
 
-                public float Float(string key, float fallback)
+                public static bool IntegralValue(JsonValue v, out long x)
+                {
+                    x = 0;
+                    if (!v.IsNumber) return false;
+                    if (v.IsInteger) { x = v.Integer; return true; }
+                    if (v.IsUnsigned) return false;  // above long.MaxValue
+                    double d = v.Number;
+                    if (Math.Floor(d) != d || d < -9.2233720368547758e18 || d >= 9.2233720368547758e18) return false;
+                    x = (long)d;
+                    return true;
+                }
+
+                // As the C++ JsonReader's get_number with a range: [lo, hi], or [lo, hi) when
+                // openHigh; the header's float range is checked before (CheckFloatRange).
+                public float Float(string key, float fallback, double lo, double hi, bool openHigh)
                 {
                     used.Add(key);
                     if (!Has(key)) return fallback;
                     JsonValue v = Raw(key);
-                    return (float)Typed(key, v.IsNumber, "a number").Number;
+                    double d = v.IsNumber ? v.Number : double.NaN;
+                    if (!(d >= lo && (openHigh ? d < hi : d <= hi)))
+                        throw Fail(key, "expected a number in [" + lo + ", " + hi + (openHigh ? ")" : "]") + ", got " + v.Dump());
+                    return (float)d;
                 }
 
                 public double[] Numbers(string key)
@@ -614,9 +729,22 @@ namespace HandRetarget
                     return d;
                 }
 
-                public int[] Ints(string key, int[] fallback)
+                // As the C++ JsonReader's get_int_list: minCount..maxCount integers, each in lo..hi.
+                public int[] Ints(string key, int[] fallback, int lo, int hi, int minCount, int maxCount)
                 {
-                    return Array(key, fallback, "integers", e => e.IsInteger && e.Integer >= int.MinValue && e.Integer <= int.MaxValue, e => (int)e.Integer);
+                    used.Add(key);
+                    if (!Has(key)) return fallback;
+                    JsonValue v = Raw(key);
+                    bool ok = v.IsArray && v.Count >= minCount && v.Count <= maxCount;
+                    var a = new int[ok ? v.Count : 0];
+                    long x;
+                    for (int i = 0; ok && i < a.Length; ++i)
+                    {
+                        ok = IntegralValue(v[i], out x) && x >= lo && x <= hi;
+                        a[i] = (int)x;
+                    }
+                    if (!ok) throw Fail(key, "expected a list of " + minCount + " to " + maxCount + " integers, each in " + lo + ".." + hi + ", got " + v.Dump());
+                    return a;
                 }
 
                 public string[] Strings(string key, string[] fallback)
