@@ -342,9 +342,13 @@ namespace HandRetarget
         }
 
         readonly int seq, d, heads, ffMax;
+        // Frames embedded: all seq, or without encoder layers the newest alone (nothing reads
+        // the others' rows), so that no buffer grows with the context unless a layer's
+        // weights, which the file holds, grow with d_model too.
+        readonly int firstFrame, rows0;
         readonly Dense embed1, embed2;
         readonly float[] embedGamma, embedBeta;
-        readonly float[] positions;  // [seq, d]
+        readonly float[] positions;  // [rows0, d]: frames firstFrame .. seq-1
         readonly Layer[] layers;
         readonly Dense heads1;       // every head's first layer stacked: they read the same row
         readonly Dense[] heads2;
@@ -376,7 +380,9 @@ namespace HandRetarget
             embed2 = new Dense(T("embed.2.weight"), T("embed.2.bias"), d, m.EmbedHidden, kernel);
             embedGamma = ToFloat(T("embed.3.weight"));
             embedBeta = ToFloat(T("embed.3.bias"));
-            positions = SinusoidalPositions(seq, d);
+            firstFrame = m.Layers == 0 ? seq - 1 : 0;
+            rows0 = seq - firstFrame;
+            positions = SinusoidalPositions(firstFrame, seq, d);
             layers = new Layer[m.Layers];
             for (int li = 0; li < m.Layers; ++li)
             {
@@ -437,32 +443,36 @@ namespace HandRetarget
             if (m.SynergyOutputs > 0) synergy = new Dense(T("synergy.weight"), T("synergy.bias"), m.SynergyOutputs, concat, kernel);
         }
 
-        // [seq, d]: column 2i = sin(t / 10000^(2i/d)), 2i+1 = cos; float arithmetic in torch's
-        // order as sinusoidal_positions (models/transformer.cpp).
-        static float[] SinusoidalPositions(int seq, int d)
+        // Rows first..seq-1 of the [seq, d] table: column 2i = sin(t / 10000^(2i/d)), 2i+1 = cos;
+        // float arithmetic in torch's order as sinusoidal_positions (models/transformer.cpp).
+        static float[] SinusoidalPositions(int first, int seq, int d)
         {
-            var pe = new float[seq * d];
+            var pe = new float[(seq - first) * d];
             float k = -(float)Math.Log(10000.0) / d;
             for (int i = 0; 2 * i < d; ++i)
             {
                 float div = (float)Math.Exp((float)(2 * i) * k);
-                for (int t = 0; t < seq; ++t)
+                for (int t = first; t < seq; ++t)
                 {
                     float a = t * div;
-                    pe[t * d + 2 * i] = (float)Math.Sin(a);
-                    if (2 * i + 1 < d) pe[t * d + 2 * i + 1] = (float)Math.Cos(a);
+                    int o = (t - first) * d;
+                    pe[o + 2 * i] = (float)Math.Sin(a);
+                    if (2 * i + 1 < d) pe[o + 2 * i + 1] = (float)Math.Cos(a);
                 }
             }
             return pe;
         }
 
+        // Sized by what Run uses: the attention buffers only with encoder layers and T > 1, the
+        // embedding's and feed-forward's hidden rows one at a time.
         public override Workspace CreateWorkspace()
         {
-            int n = seq * d;
+            int n = rows0 * d;
+            int att = layers.Length > 0 && seq > 1 ? n : 0;
             return new Buffers
             {
-                X = new float[n], H = new float[n], Q = new float[n], K = new float[n], V = new float[n],
-                Att = new float[n], Ff = new float[seq * ffMax], E = new float[seq * embed1.Out], P = new float[seq],
+                X = new float[n], H = new float[att], Q = new float[att], K = new float[att], V = new float[att],
+                Att = new float[layers.Length > 0 ? n : 0], Ff = new float[layers.Length > 0 ? ffMax : 0], E = new float[embed1.Out], P = new float[seq],
                 HeadHidden = new float[heads1.Out], Concat = new float[concat]
             };
         }
@@ -471,14 +481,14 @@ namespace HandRetarget
         {
             var b = (Buffers)ws;
             float[] sums = ws.Sums;
-            for (int t = 0; t < seq; ++t)
+            for (int t = firstFrame; t < seq; ++t)
             {
-                embed1.Run(x, 4 * t, b.E, t * embed1.Out, null, 0, Activation.Gelu, 0f, sums);
-                embed2.Run(b.E, t * embed1.Out, b.X, t * d, null, 0, Activation.None, 0f, sums);
+                embed1.Run(x, 4 * t, b.E, 0, null, 0, Activation.Gelu, 0f, sums);
+                embed2.Run(b.E, 0, b.X, (t - firstFrame) * d, null, 0, Activation.None, 0f, sums);
             }
-            Kernels.LayerNormRows(b.X, 0, seq, d, embedGamma, embedBeta);
-            for (int i = 0; i < seq * d; ++i) b.X[i] += positions[i];
-            int rows = seq;  // rows of b.X still needed
+            Kernels.LayerNormRows(b.X, 0, rows0, d, embedGamma, embedBeta);
+            for (int i = 0; i < rows0 * d; ++i) b.X[i] += positions[i];
+            int rows = rows0;  // rows of b.X still needed
             for (int li = 0; li < layers.Length; ++li)
             {
                 Layer l = layers[li];
@@ -497,11 +507,10 @@ namespace HandRetarget
                     for (int r = 0; r < n; ++r) l.O.Run(b.H, r * d, b.Att, r * d, b.X, (first + r) * d, Activation.None, 0f, sums);
                 }
                 Kernels.LayerNormRows(b.Att, 0, n, d, l.G1, l.B1);
-                int ff = l.Ff1.Out;
                 for (int r = 0; r < n; ++r)
                 {
-                    l.Ff1.Run(b.Att, r * d, b.Ff, r * ff, null, 0, Activation.Gelu, 0f, sums);
-                    l.Ff2.Run(b.Ff, r * ff, b.X, r * d, b.Att, r * d, Activation.None, 0f, sums);
+                    l.Ff1.Run(b.Att, r * d, b.Ff, 0, null, 0, Activation.Gelu, 0f, sums);
+                    l.Ff2.Run(b.Ff, 0, b.X, r * d, b.Att, r * d, Activation.None, 0f, sums);
                 }
                 Kernels.LayerNormRows(b.X, 0, n, d, l.G2, l.B2);
                 rows = n;
