@@ -48,6 +48,17 @@ namespace HandRetarget
         // header has no checksum of its own).
         public string Warning { get; private set; }
 
+        // The reply for the all-zero window (the value the input policy gives an input before
+        // any valid one), computed at load; every angle 0 (each joint at rest) if even that is
+        // not finite. A stream's replies fall back to it (HandRetargetStream).
+        internal float[] Neutral;
+        public float[] NeutralPose { get { return (float[])Neutral.Clone(); } }
+
+        long nonFiniteOutputs;
+        // Replies replaced because they were not finite, over all streams of this model.
+        public long NonFiniteOutputs { get { return System.Threading.Interlocked.Read(ref nonFiniteOutputs); } }
+        internal void CountNonFinite() { System.Threading.Interlocked.Increment(ref nonFiniteOutputs); }
+
         internal Network Net;
         internal InversePca Pca;  // pca-output only
         internal Scaler Scaler;
@@ -187,6 +198,11 @@ namespace HandRetarget
                 if (components) s.Append(", synergy pca-output (").Append(io.Outputs).Append(" components)");
                 else if (synergy != "none") s.Append(", trained with synergy ").Append(synergy);
                 m.Summary = s.ToString();
+                var pose = new float[m.AngleCount];
+                m.CreateStream().Compute(new float[m.Net.InputSize], pose);
+                float probe = 0f;
+                foreach (float a in pose) probe += a * 0f;
+                m.Neutral = probe == 0f ? pose : new float[m.AngleCount];
                 return m;
             }
 

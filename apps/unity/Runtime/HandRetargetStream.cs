@@ -7,6 +7,11 @@
 // network sees the last T frames, oldest first; until T frames have been seen the first frame
 // fills the older slots, as training windows do at a recording's start (Predictor::Stream).
 //
+// Every reply is finite, as the C++ Predictor::Stream's (docs/reliability.md, "Prediction: every
+// reply is finite"): a reply with any NaN or +-Infinity angle (a finite model can still overflow
+// for some inputs) is replaced whole by this stream's last good reply, or before the first one
+// and after Reset by the model's neutral pose; NonFiniteOutputs counts the replacements.
+//
 // Smoothing and mirroring (HandRetargetFilters.cs): off unless EnableSmoothing / Mirror are set;
 // the same as handretarget-predict's --smooth and --mirror. Frame times: Predict's timeSeconds,
 // or frame n at n * 0.05 s without one.
@@ -27,6 +32,7 @@ namespace HandRetarget
         readonly double[] matrix = new double[9];
         readonly float[] lastValid = new float[HandRetargetModel.GloveInputs];
         readonly float[] frame = new float[HandRetargetModel.GloveInputs];
+        readonly float[] lastGood;    // [AngleCount]: the last finite reply, or the neutral pose
 
         HandRetargetPoseFilter smoother;
 
@@ -47,6 +53,9 @@ namespace HandRetarget
         public long Frames { get; private set; }
         public long InputsClamped { get; private set; }
         public long InputsReplaced { get; private set; }
+        // Replies replaced because they were not finite (HandRetargetModel.NonFiniteOutputs sums
+        // them over all of the model's streams).
+        public long NonFiniteOutputs { get; private set; }
         public HandRetargetModel Model { get { return model; } }
 
         // For tests: the last Predict's encoded values after the scaler (what was decoded).
@@ -59,6 +68,8 @@ namespace HandRetarget
             window = new float[model.Net.InputSize];
             outputs = new float[Math.Max(model.Net.OutputSize, model.Scaler.Count)];
             if (model.Pca != null) components = new float[model.Pca.Components];
+            lastGood = new float[model.AngleCount];
+            if (model.Neutral != null) Array.Copy(model.Neutral, lastGood, lastGood.Length);
         }
 
         // glove: ThumbClosure, IndexClosure, MiddleClosure, ThumbAbduction (read, not changed)
@@ -107,27 +118,51 @@ namespace HandRetarget
                 Array.Copy(frame, 0, window, (slots - 1) * f, f);
             }
             ++Frames;
-            if (components != null)
+            Compute(window, angles);
+            // x * 0 is 0 for every finite x and NaN for NaN and +-Infinity: one multiply-add
+            // per angle, no branch.
+            int n = model.AngleCount;
+            float probe = 0f;
+            for (int i = 0; i < n; ++i) probe += angles[i] * 0f;
+            if (probe == 0f)
             {
-                model.Net.Run(window, components, ws);
-                model.Pca.Inverse(components, outputs);
+                Array.Copy(angles, lastGood, n);
             }
             else
             {
-                model.Net.Run(window, outputs, ws);
+                // The whole reply: angles of two different predictions would make a pose neither gave.
+                Array.Copy(lastGood, angles, n);
+                ++NonFiniteOutputs;
+                model.CountNonFinite();
             }
-            model.Scaler.InverseInPlace(outputs);
-            model.Decoder.Decode(outputs, angles, matrix);
+            // After the guard, so the filter only ever sees finite poses.
             if (smoother != null) smoother.Apply(angles, timeSeconds);
             if (Mirror) HandRetargetPoseFilter.Mirror(angles, model.AngleCount);
         }
 
-        // Forgets the history and the input policy's last valid values: the next frame starts a
-        // new sequence, as a new connection to the server would.
+        // The unguarded reply for one window (oldest frame first).
+        internal void Compute(float[] win, float[] angles)
+        {
+            if (components != null)
+            {
+                model.Net.Run(win, components, ws);
+                model.Pca.Inverse(components, outputs);
+            }
+            else
+            {
+                model.Net.Run(win, outputs, ws);
+            }
+            model.Scaler.InverseInPlace(outputs);
+            model.Decoder.Decode(outputs, angles, matrix);
+        }
+
+        // Forgets the history, the input policy's last valid values and the last good reply:
+        // the next frame starts a new sequence, as a new connection to the server would.
         public void Reset()
         {
             Frames = 0;
             for (int i = 0; i < lastValid.Length; ++i) lastValid[i] = 0f;
+            Array.Copy(model.Neutral, lastGood, lastGood.Length);
             if (smoother != null) smoother.Reset();
         }
     }
