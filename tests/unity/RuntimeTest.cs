@@ -21,15 +21,17 @@ using System.Text;
 using System.Text.RegularExpressions;
 using HandRetarget;
 
-static class RuntimeTest
+static partial class RuntimeTest
 {
     static int failures;
+    // Set while a check's failure is counted by its caller instead of reported.
+    static bool soft;
 
     static void Check(bool ok, string what)
     {
         if (!ok)
         {
-            Console.WriteLine("FAIL: " + what);
+            if (!soft) Console.WriteLine("FAIL: " + what);
             ++failures;
         }
     }
@@ -53,8 +55,11 @@ static class RuntimeTest
                 case "badfiles": BadFiles(args); break;
                 case "alloc": Alloc(args); break;
                 case "json": Json(); break;
+                case "craft": Craft(args); break;
+                case "judge": Judge(args); break;
+                case "sweep": Sweep(args); break;
                 default:
-                    Console.WriteLine("usage: RuntimeTest.exe parity|badfiles|alloc|json ...");
+                    Console.WriteLine("usage: RuntimeTest.exe parity|filters|badfiles|alloc|json|craft|judge|sweep ...");
                     return 2;
             }
         }
@@ -566,7 +571,7 @@ static class RuntimeTest
         RefusedHeader(v1, h => Regex.Replace(h, "(\"scale\": \\[\\s*)[-0-9.e+]+", "${1}-1"), "a negative scale", "header.scaler.scale");
         RefusedHeader(v1, h => Regex.Replace(h, "\"outputs\": [0-9]+", "\"outputs\": 7"), "io.outputs disagreeing with the encoding", "the model has 7 outputs");
         RefusedHeader(v1, h => Regex.Replace(h, "\"context\": [0-9]+", "\"context\": 5000"), "a context past the runtime's limit",
-                      "header.architecture.io.context is 5000, more than this runtime's 1024 frames");
+                      "header.architecture.io.context: expected an integer in 1..256, got 5000");
         RefusedHeader(v1, h => Regex.Replace(h, "\"frame_inputs\": [0-9]+", "\"frame_inputs\": 3"), "3 inputs per frame",
                       "the model takes 3 inputs per frame; the glove protocol has 4");
         Console.WriteLine("bad files: " + (failures == 0 ? "all refused as expected" : failures + " failure(s)"));

@@ -10,6 +10,12 @@
 #   real      the same on every real recording in GLOVE_DATA_DIR (SKIPPED, exit 77, if none)
 #   alloc     no heap allocation per Predict after the first call
 #   badfiles  corrupt files (truncated at every offset, flipped bits, versions, NaN, shapes, ...)
+#   loader    files for every content check of the C++ loader, its boundary values, overflowing
+#             weights and 300 seeded bit flips (LoaderTest.cs craft): C# must load exactly the
+#             files `handretarget-predict csv` loads, with the same finite angles, and refuse the
+#             rest naming the field
+#   sweep     truncations, bit flips, huge size fields and 11-100 MB headers: no exception but
+#             HandRetargetModelException, finite replies, bounded memory
 #   json      the strict JSON reader
 #   filters   the One Euro filter and mirroring on their own (parity also runs them against csv)
 # Exit 77 (ctest SKIP_RETURN_CODE) with "SKIPPED: ..." when mcs, mono or System.Numerics.Vectors
@@ -66,9 +72,10 @@ REAL_MODELS=(f-sincos-c1 f-quat-c4 t-sincos-c4 t-rot6d-c1 t-pca-c4)
 model_names() { for m in "${MODELS[@]}"; do echo "${m%% *}"; done; }
 
 compile() {
-  mcs -warn:4 -warnaserror "${REFS[@]}" -out:RuntimeTest.exe "$SRC/tests/unity/RuntimeTest.cs" "${CORE[@]}"
+  local tests=("$SRC/tests/unity/RuntimeTest.cs" "$SRC/tests/unity/LoaderTest.cs")
+  mcs -warn:4 -warnaserror "${REFS[@]}" -out:RuntimeTest.exe "${tests[@]}" "${CORE[@]}"
   # Without System.Numerics: the plain kernel alone must build too.
-  mcs -warn:4 -warnaserror -define:HANDRETARGET_NO_VECTOR4 -out:RuntimeTestPlain.exe "$SRC/tests/unity/RuntimeTest.cs" "${CORE[@]}"
+  mcs -warn:4 -warnaserror -define:HANDRETARGET_NO_VECTOR4 -out:RuntimeTestPlain.exe "${tests[@]}" "${CORE[@]}"
   mcs -warn:4 -warnaserror -optimize+ "${REFS[@]}" -out:RuntimeTiming.exe "$SRC/tests/unity/RuntimeTiming.cs" "${CORE[@]}"
   # HandRetargetLocal and the other MonoBehaviours type-check against the UnityEngine stand-in.
   mcs -warn:4 -warnaserror -target:library "${REFS[@]}" -out:unity-scripts.dll "$SRC/tests/unity/UnityEngineStub.cs" "$RUNTIME"/*.cs
@@ -211,6 +218,26 @@ case "$MODE" in
     ;;
   json)
     mono RuntimeTest.exe json
+    ;;
+  loader)
+    rm -rf loader
+    mono RuntimeTest.exe craft --dir loader --fcnn tiny.hrm --transformer t-quat-c1.hrm --pca f-pca-c1.hrm --ae f-ae-c1.hrm \
+      --overflow f-quat-c1.hrm
+    # The C++ verdict on each file: csv's exit status (0 with the angles in FILE.csv, else the
+    # first line of its error); --allow-incomplete as the C# loader does not look at training.
+    : > loader/cpp.txt
+    while IFS=$'\t' read -r file label expect; do
+      if "$PREDICT" csv --allow-incomplete --model "loader/$file" --in policy.csv --out "loader/$file.csv" > /dev/null 2> loader/stderr; then
+        printf '%s\t0\n' "$file" >> loader/cpp.txt
+      else
+        printf '%s\t%s\t%s\n' "$file" "$?" "$(head -1 loader/stderr | cut -c1-300)" >> loader/cpp.txt
+      fi
+    done < loader/cases.txt
+    mono RuntimeTest.exe judge --dir loader --probe policy.csv
+    rm -rf loader
+    ;;
+  sweep)
+    mono RuntimeTest.exe sweep --model tiny.hrm --transformer t-quat-c1.hrm
     ;;
   filters)
     mono RuntimeTest.exe filters
