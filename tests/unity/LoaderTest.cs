@@ -5,7 +5,8 @@
 //       accepts, plus 300 copies of --fcnn with a seeded random bit flipped and the checksums
 //       rewritten (so each flip reaches the content checks), plus models whose finite weights
 //       overflow for some or all inputs; D/cases.txt lists file, label and the text the C#
-//       refusal must contain ("-": the file must load; "?": either, as long as C++ agrees).
+//       refusal must contain ("-": the file must load; "?": either, as long as C++ agrees;
+//       "!text": the documented differences, which C++ loads and C# refuses with text).
 //   judge --dir D --probe P
 //       D/cpp.txt holds `handretarget-predict csv`'s exit status per file (0: loaded, with its
 //       angles for the probe inputs P in FILE.csv). C# must load exactly the files C++ loads and
@@ -93,6 +94,28 @@ static partial class RuntimeTest
     }
 
     static byte[] WithTensors(byte[] file, List<TensorData> tensors) { return WithTensors(file, h => h, tensors); }
+
+    // A version 2 file with bit of byte at (24 or more) flipped and both checksums rewritten: a
+    // header byte as it is (invalid UTF-8 included), a data byte with data_crc32 made to match.
+    static byte[] FlipRewritten(byte[] file, int at, int bit)
+    {
+        int h = (int)BitConverter.ToUInt64(file, 16);
+        byte[] f;
+        if (at < 24 + h)
+        {
+            f = (byte[])file.Clone();
+            f[at] ^= (byte)(1 << bit);
+        }
+        else
+        {
+            Parts p = Split(file);
+            p.Data[at - 24 - h] ^= (byte)(1 << bit);
+            f = Join(p);
+        }
+        PutU32(f, 8, 2);
+        PutU32(f, 12, Crc32(f, 16, f.Length - 16));
+        return f;
+    }
 
     // The header edited by a regular expression (which must match), checksums rewritten.
     static byte[] EditHeader(byte[] file, string pattern, string replacement)
@@ -310,9 +333,9 @@ static partial class RuntimeTest
         add("transformer dropout 1", EditHeader(tr, "(\"dropout\": )" + Num, "${1}1"), "header.architecture.dropout");
         add("transformer parameters over 2^28", EditHeader(EditHeader(tr, "(\"d_model\": )[0-9]+", "${1}65536"), "(\"layers\": )[0-9]+", "${1}200"),
             "parameters, more than the limit of 268,435,456");
-        add("d_model 65536, context 1024, no layers (a 1.8 MB file)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 1024, new[] { 12, 12, 12, 12, 12 }),
+        add("d_model 65536, context 1024, no layers (a 2.4 MB file)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 1024, new[] { 12, 12, 12, 12, 12 }),
             "header.architecture.io.context: expected an integer in 1..256, got 1024");
-        add("d_model 65536, context 256, no layers (a 1.8 MB file)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 256, new[] { 12, 12, 12, 12, 12 }), Load);
+        add("d_model 65536, context 256, no layers (a 2.4 MB file)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 256, new[] { 12, 12, 12, 12, 12 }), Load);
         add("d_model 64, context 256, 2 layers", TransformerOfSizes(tr, 64, 4, 2, 32, 8, 8, 256, new[] { 12, 12, 12, 12, 12 }), Load);
         add("finger_sizes summing to more than outputs", EditHeader(tr, "(\"finger_sizes\": \\[\\s*)[0-9]+", "${1}13"), "finger_sizes sum to");
 
@@ -336,6 +359,10 @@ static partial class RuntimeTest
         add("preprocessing.context 1.0 (not a JSON integer)", EditHeader(fcnn, "(\"preprocessing\": \\{[^{}]*\"context\": )1", "${1}1.0"), "header.preprocessing.context is 1");
         add("preprocessing without context", EditHeader(fcnn, "(\"preprocessing\": \\{[^{}]*)\"context\": 1,", "${1}"), Load);
 
+        // The two differences (docs/reliability.md): C# refuses them, C++ loads them.
+        add("a duplicate key in the scaler", AddKey(fcnn, "scaler", "\"type\": \"StandardScaler\""), "!duplicate key \"type\"");
+        add("synergy.pca.n_components 10.5 (C++ reads 10)", EditHeader(pca, "(\"n_components\": )10", "${1}10.5"), "!header.synergy.pca.n_components: expected an integer");
+
         // The JSON text itself.
         add("training nested 64 levels deep (the limit)", AddKey(fcnn, "training", "\"deep\": " + new string('[', 62) + new string(']', 62)), Load);
         add("training nested 65 levels deep", AddKey(fcnn, "training", "\"deep\": " + new string('[', 63) + new string(']', 63)), "nesting deeper than 64 levels");
@@ -351,25 +378,8 @@ static partial class RuntimeTest
         var rng = new Random(25);
         for (int i = 0; i < 300; ++i)
         {
-            Parts p = Split(fcnn);
-            int at = rng.Next(p.Header.Length + p.Data.Length);
-            int bit = rng.Next(8);
-            byte[] h = Encoding.UTF8.GetBytes(p.Header);
-            string where;
-            if (at < h.Length)
-            {
-                h[at] ^= (byte)(1 << bit);
-                p.Header = Encoding.UTF8.GetString(h);
-                where = "header byte " + at;
-                if (Encoding.UTF8.GetByteCount(p.Header) != h.Length) continue;  // invalid UTF-8 became U+FFFD: not the flip
-            }
-            else
-            {
-                p.Data[at - h.Length] ^= (byte)(1 << bit);
-                where = "data byte " + (at - h.Length);
-            }
-            p.Version = 2;
-            add("flip " + where + " bit " + bit, Join(p), "?");
+            int at = 24 + rng.Next(fcnn.Length - 24), bit = rng.Next(8);
+            add("flip byte " + at + " bit " + bit, FlipRewritten(fcnn, at, bit), "?");
         }
         using (var w = new StreamWriter(Path.Combine(dir, "cases.txt")))
         {
@@ -423,12 +433,14 @@ static partial class RuntimeTest
             string[] f = line.Split(new[] { '\t' }, 3);
             cpp[f[0]] = f;
         }
-        int both = 0, neither = 0, named = 0, flips = 0, flipLoads = 0, compared = 0, replaced = 0, differ = 0;
+        int both = 0, neither = 0, named = 0, flips = 0, flipLoads = 0, compared = 0, replaced = 0, differ = 0, documented = 0;
         foreach (string line in File.ReadAllLines(Path.Combine(dir, "cases.txt")))
         {
             string[] c = line.Split('\t');
             string file = c[0], label = c[1], expect = c[2];
             bool isFlip = expect == "?";
+            bool differs = expect.StartsWith("!");
+            if (differs) expect = expect.Substring(1);
             if (isFlip) ++flips;
             bool cppLoads = cpp[file][1] == "0";
             string cppSays = cpp[file].Length > 2 ? cpp[file][2] : "";
@@ -451,6 +463,14 @@ static partial class RuntimeTest
             if (model != null && !cppLoads)
             {
                 Check(false, label + " (" + file + "): C# loads it, C++ refuses it: " + cppSays);
+                continue;
+            }
+            if (differs)
+            {
+                Check(cppLoads && model == null && refusal.Contains(expect),
+                      label + ": a documented difference no longer holds (C++ " + (cppLoads ? "loads" : "refuses") + ", C# " + (refusal ?? "loads") + ")");
+                if (model == null) Console.WriteLine("  C++ loads, C# refuses (documented) " + label + "\n    C#:  " + refusal);
+                ++documented;
                 continue;
             }
             if (model == null && cppLoads)
@@ -499,8 +519,8 @@ static partial class RuntimeTest
             ++compared;
             if (!isFlip) Console.WriteLine("  both load " + label + (s.NonFiniteOutputs > 0 ? " (" + s.NonFiniteOutputs + " of " + probe.Count + " replies replaced)" : ""));
         }
-        Console.WriteLine("judge: " + (both + neither) + " files: both load " + both + ", both refuse " + neither + " (" + named +
-                          " handmade refusals name the field); " + flips + " random flips (checksums rewritten), " + flipLoads +
+        Console.WriteLine("judge: " + (both + neither + documented) + " files: both load " + both + ", both refuse " + neither + ", C++ loads and C# refuses " + documented + " (the documented differences); " + named +
+                          " crafted refusals name the field; " + flips + " random flips (checksums rewritten), " + flipLoads +
                           " of them load; replies compared with C++'s for " + compared + " loaded files (" + differ + " flipped files differ), " + replaced + " with non-finite replies replaced");
     }
 
@@ -584,12 +604,6 @@ static partial class RuntimeTest
         return new KeyValuePair<string, Func<byte[]>>(label, make);
     }
 
-    static byte[] Fix(Parts p)
-    {
-        p.Version = 2;
-        return Join(p);
-    }
-
     static byte[] PutU64(byte[] file, int at, ulong v)
     {
         var f = (byte[])file.Clone();
@@ -663,19 +677,7 @@ static partial class RuntimeTest
             Attempt(f, "version 2, byte " + at + " bit " + bit + " flipped", st);
             if (at >= 24)
             {
-                Parts p = Split(v2);
-                int h = Encoding.UTF8.GetByteCount(p.Header);
-                if (at - 24 < h)
-                {
-                    byte[] hb = Encoding.UTF8.GetBytes(p.Header);
-                    hb[at - 24] ^= (byte)(1 << bit);
-                    p.Header = Encoding.UTF8.GetString(hb);
-                }
-                else
-                {
-                    p.Data[at - 24 - h] ^= (byte)(1 << bit);
-                }
-                Attempt(Fix(p), "version 2, byte " + at + " bit " + bit + " flipped, checksums rewritten", st);
+                Attempt(FlipRewritten(v2, at, bit), "version 2, byte " + at + " bit " + bit + " flipped, checksums rewritten", st);
                 ++flipCases;
             }
             flipCases += 2;
@@ -707,8 +709,8 @@ static partial class RuntimeTest
         huge.Add(new KeyValuePair<string, byte[]>("transformer ff, embed_hidden, head_hidden 65536",
             EditHeader(EditHeader(edit("tr", "(\"ff\": )[0-9]+", "${1}65536"), "(\"embed_hidden\": )[0-9]+", "${1}65536"), "(\"head_hidden\": )[0-9]+", "${1}65536")));
         huge.Add(new KeyValuePair<string, byte[]>("transformer context 256", EditHeaderAll(tr, "\"context\": [0-9]+", "\"context\": 256")));
-        huge.Add(new KeyValuePair<string, byte[]>("transformer d_model 65536, context 1024, no layers (1.8 MB)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 1024, new[] { 12, 12, 12, 12, 12 })));
-        huge.Add(new KeyValuePair<string, byte[]>("transformer d_model 65536, context 256, no layers (1.8 MB)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 256, new[] { 12, 12, 12, 12, 12 })));
+        huge.Add(new KeyValuePair<string, byte[]>("transformer d_model 65536, context 1024, no layers (2.4 MB)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 1024, new[] { 12, 12, 12, 12, 12 })));
+        huge.Add(new KeyValuePair<string, byte[]>("transformer d_model 65536, context 256, no layers (2.4 MB)", TransformerOfSizes(tr, 65536, 1, 0, 1, 1, 1, 256, new[] { 12, 12, 12, 12, 12 })));
         huge.Add(new KeyValuePair<string, byte[]>("transformer d_model 256, context 256, 1 layer, ff 4096 (a valid 9 MB file)", TransformerOfSizes(tr, 256, 1, 1, 4096, 1, 1, 256, new[] { 12, 12, 12, 12, 12 })));
         foreach (var kv in huge) Attempt(kv.Value, kv.Key, st, true);
         cases += huge.Count;

@@ -9,8 +9,11 @@
 //       Corrupt copies of a (small) model file: truncated at every byte offset, flipped bits,
 //       wrong versions, NaN weights, wrong shapes, ...; each must be a HandRetargetModelException
 //       whose message says what is wrong. Also checks the version 2 conversion loads.
-//   alloc --model M
-//       Heap bytes allocated by Predict after the first call (must be 0), with both kernels.
+//   alloc --model M [--overflow Q]
+//       Heap bytes allocated by Predict after the first call (must be 0), with both kernels; with
+//       --overflow also on copies of Q whose replies overflow (the finite-reply guard's path).
+//   craft, judge, sweep
+//       The loader against the C++ one, and under hostile files: LoaderTest.cs.
 //   json
 //       The strict JSON reader accepts valid and refuses invalid text.
 using System;
@@ -579,6 +582,8 @@ static partial class RuntimeTest
 
     // ---------------------------------------------------------------------------- allocation
 
+    // --model M [--overflow Q]: Q (a quat model) is made to overflow as the loader test's
+    // Overflows does, so that the finite-reply guard's replacement path is measured too.
     static void Alloc(string[] args)
     {
         string path = Arg(args, "model");
@@ -588,27 +593,35 @@ static partial class RuntimeTest
         long probeBytes = GC.GetAllocatedBytesForCurrentThread() - before;
         Check(probeBytes >= 16 && probe.Length == 4, "GC.GetAllocatedBytesForCurrentThread sees a 4-float array (" + probeBytes + " bytes)");
         Console.WriteLine("alloc: the counter sees a 4-float array as " + probeBytes + " bytes");
-        foreach (HandRetargetKernel kernel in new[] { HandRetargetKernel.Plain, HandRetargetKernel.Vector4 })
+        var files = new List<KeyValuePair<string, byte[]>> { new KeyValuePair<string, byte[]>(Path.GetFileName(path), File.ReadAllBytes(path)) };
+        string overflow = Arg(args, "overflow", "");
+        if (overflow.Length > 0) files.AddRange(Overflows(File.ReadAllBytes(overflow)));
+        foreach (var file in files)
         {
-            HandRetargetModel model = HandRetargetModel.Load(File.ReadAllBytes(path), path, kernel);
-            HandRetargetStream s = model.CreateStream();
-            var glove = new float[4];
-            var angles = new float[model.AngleCount];
-            s.Predict(glove, angles);  // the first call may JIT-compile and allocate
-            const int calls = 1000;
-            long start = GC.GetAllocatedBytesForCurrentThread();
-            for (int i = 0; i < calls; ++i)
+            foreach (HandRetargetKernel kernel in new[] { HandRetargetKernel.Plain, HandRetargetKernel.Vector4 })
             {
-                glove[0] = (i % 11) / 10f;
-                glove[1] = i % 7 == 0 ? float.NaN : (i % 5) / 4f;
-                glove[2] = (i % 3) * 0.7f;  // 1.4 is clamped
-                glove[3] = i % 13 == 0 ? float.NegativeInfinity : 0.5f;
-                s.Predict(glove, angles);
-                if (i == calls / 2) s.Reset();
+                HandRetargetModel model = HandRetargetModel.Load(file.Value, file.Key, kernel);
+                HandRetargetStream s = model.CreateStream();
+                var glove = new float[4];
+                var angles = new float[model.AngleCount];
+                s.Predict(glove, angles);  // the first call may JIT-compile and allocate
+                const int calls = 1000;
+                long start = GC.GetAllocatedBytesForCurrentThread();
+                for (int i = 0; i < calls; ++i)
+                {
+                    glove[0] = (i % 11) / 10f;
+                    glove[1] = i % 7 == 0 ? float.NaN : (i % 5) / 4f;
+                    glove[2] = (i % 3) * 0.7f;  // 1.4 is clamped
+                    glove[3] = i % 13 == 0 ? float.NegativeInfinity : 0.5f;
+                    s.Predict(glove, angles);
+                    if (i == calls / 2) s.Reset();
+                }
+                long bytes = GC.GetAllocatedBytesForCurrentThread() - start;
+                Console.WriteLine("alloc " + file.Key + " [" + kernel + "]: " + bytes + " bytes over " + calls + " Predict calls, " +
+                                  s.NonFiniteOutputs + " non-finite replies replaced (" + model.Summary + ")");
+                Check(bytes == 0, "Predict allocated " + bytes + " bytes over " + calls + " calls");
+                if (file.Key != Path.GetFileName(path)) Check(s.NonFiniteOutputs > 0, file.Key + ": no reply was replaced");
             }
-            long bytes = GC.GetAllocatedBytesForCurrentThread() - start;
-            Console.WriteLine("alloc " + Path.GetFileName(path) + " [" + kernel + "]: " + bytes + " bytes over " + calls + " Predict calls (" + model.Summary + ")");
-            Check(bytes == 0, "Predict allocated " + bytes + " bytes over " + calls + " calls");
         }
     }
 

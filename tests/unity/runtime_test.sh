@@ -8,7 +8,7 @@
 #   parity    C# Predict over every row, in order, against the CLI's angles, both kernels:
 #             within 1e-3 deg geodesic per joint; model summaries equal `handretarget-predict info`
 #   real      the same on every real recording in GLOVE_DATA_DIR (SKIPPED, exit 77, if none)
-#   alloc     no heap allocation per Predict after the first call
+#   alloc     no heap allocation per Predict after the first call, replies replaced or not
 #   badfiles  corrupt files (truncated at every offset, flipped bits, versions, NaN, shapes, ...)
 #   loader    files for every content check of the C++ loader, its boundary values, overflowing
 #             weights and 300 seeded bit flips (LoaderTest.cs craft): C# must load exactly the
@@ -212,6 +212,8 @@ case "$MODE" in
     for name in f-sincos-c1 f-pca-c4 t-sincos-c1 t-rot6d-c4 t-pca-c4 t-zero-c3; do
       mono RuntimeTest.exe alloc --model "$name.hrm"
     done
+    # The finite-reply guard's replacement path allocates nothing either.
+    mono RuntimeTest.exe alloc --model f-quat-c1.hrm --overflow f-quat-c1.hrm
     ;;
   badfiles)
     mono RuntimeTest.exe badfiles --model tiny.hrm

@@ -393,7 +393,7 @@ namespace HandRetarget
                 {
                     var p = new Rec(r.Raw("pca"), r.Path + ".pca", this);
                     if (p.RequireString("type") != "PCA") throw p.Fail("type", "expected \"PCA\", got " + p.Raw("type").Dump());
-                    int k = p.RequireInt("n_components", int.MinValue, int.MaxValue), d = p.RequireInt("n_features", int.MinValue, int.MaxValue);
+                    int k = p.RequireInt("n_components", 1, int.MaxValue), d = p.RequireInt("n_features", 1, int.MaxValue);
                     double[] mean = p.Numbers("mean"), comp = p.Numbers("components");
                     double[] ev = p.Numbers("explained_variance"), ratio = p.Numbers("full_variance_ratio");
                     if (k < 1 || d < 1 || k > d) throw p.Fail("n_components", k + " and n_features " + d + " must satisfy 1 <= k <= d");

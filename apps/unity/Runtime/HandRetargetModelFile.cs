@@ -3,6 +3,8 @@
 // strict JSON, data_bytes and data_crc32, every tensor range in bounds, free of integer overflow
 // and not overlapping another, and every value finite. Any failure is a HandRetargetModelException
 // naming the file and what is wrong, so a truncated or corrupt file can never become a model.
+// Every size is checked against the bytes there are before anything of that size is allocated,
+// and of the header only the records the loader reads are kept (HeaderPolicy).
 //
 // Layout, all integers little-endian:
 //   0..7    magic "HRTMODEL"

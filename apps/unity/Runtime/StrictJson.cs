@@ -8,7 +8,10 @@
 //   exact value (tensor offsets and shapes are read from these);
 // - nesting deeper than MaxDepth is refused instead of recursing until the stack overflows (a
 //   StackOverflowException cannot be caught in .NET), and duplicate object keys are refused;
-// - nothing but whitespace may follow the top-level value.
+// - nothing but whitespace may follow the top-level value;
+// - with a JsonKeepPolicy, only the values it keeps are built (with limits on their number and
+//   characters): the rest is checked as it is read and dropped, so a reader that needs a few
+//   records of a large text uses memory for those records alone.
 // Errors are StrictJson.ParseException with the byte offset into the parsed range.
 using System;
 using System.Collections.Generic;
