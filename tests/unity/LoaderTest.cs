@@ -294,7 +294,7 @@ static partial class RuntimeTest
         add("io.frame_inputs 0", EditHeader(fcnn, "(\"frame_inputs\": )4", "${1}0"), "header.architecture.io.frame_inputs: expected an integer in 1..65536");
         add("io.outputs 0", EditHeader(fcnn, "(\"outputs\": )[0-9]+", "${1}0"), "header.architecture.io.outputs: expected an integer in 1..65536");
         add("io.outputs 65537", EditHeader(fcnn, "(\"outputs\": )[0-9]+", "${1}65537"), "header.architecture.io.outputs: expected an integer in 1..65536");
-        add("io.finger_sizes with 65 entries", EditHeader(fcnn, "\"finger_sizes\": \\[[^\\]]*\\]", "\"finger_sizes\": [" + string.Join(",", new string[65].Select1("1")) + "]"), "header.architecture.io.finger_sizes: expected a list of 0 to 64 integers");
+        add("io.finger_sizes with 65 entries", EditHeader(fcnn, "\"finger_sizes\": \\[[^\\]]*\\]", "\"finger_sizes\": [" + string.Join(",", new string[65].Filled("1")) + "]"), "header.architecture.io.finger_sizes: expected a list of 0 to 64 integers");
         add("io.finger_sizes entry 0", EditHeader(fcnn, "(\"finger_sizes\": \\[\\s*)[0-9]+", "${1}0"), "header.architecture.io.finger_sizes");
         add("io.finger_sizes missing", EditHeader(fcnn, "\"finger_sizes\": \\[[^\\]]*\\],?", ""), "'finger_sizes'");
         add("an unknown io key", EditHeader(fcnn, "\"io\": \\{", "\"io\": {\"extra\": 1, "), "header.architecture.io: unknown key 'extra'");
@@ -309,7 +309,7 @@ static partial class RuntimeTest
         add("hidden [8.0] (an integral number)", EditHeader(fcnn, "(\"hidden\": \\[\\s*)8", "${1}8.0"), Load);
         add("hidden [8.5]", EditHeader(fcnn, "(\"hidden\": \\[\\s*)8", "${1}8.5"), "header.architecture.hidden: expected a list of 1 to 256 integers");
         add("hidden []", EditHeader(fcnn, "\"hidden\": \\[[^\\]]*\\]", "\"hidden\": []"), "header.architecture.hidden: expected a list of 1 to 256 integers");
-        add("hidden with 257 layers", EditHeader(fcnn, "\"hidden\": \\[[^\\]]*\\]", "\"hidden\": [" + string.Join(",", new string[257].Select1("8")) + "]"), "header.architecture.hidden: expected a list of 1 to 256");
+        add("hidden with 257 layers", EditHeader(fcnn, "\"hidden\": \\[[^\\]]*\\]", "\"hidden\": [" + string.Join(",", new string[257].Filled("8")) + "]"), "header.architecture.hidden: expected a list of 1 to 256");
         add("hidden [65537]", EditHeader(fcnn, "(\"hidden\": \\[\\s*)8", "${1}65537"), "header.architecture.hidden");
         add("between 'pooling'", EditHeader(fcnn, "\"batchnorm\"", "\"pooling\""), "'pooling' is not one of batchnorm, dropout, none");
         add("type 'cnn'", EditHeader(fcnn, "\"type\": \"fcnn\"", "\"type\": \"cnn\""), "header.architecture.type");
@@ -395,7 +395,7 @@ static partial class RuntimeTest
         return b.ToString();
     }
 
-    static string[] Select1(this string[] a, string v)
+    static string[] Filled(this string[] a, string v)
     {
         for (int i = 0; i < a.Length; ++i) a[i] = v;
         return a;
@@ -702,8 +702,8 @@ static partial class RuntimeTest
         huge.Add(new KeyValuePair<string, byte[]>("fcnn hidden [65536, 65536, 65536]", edit("", "(\"hidden\": \\[)[^\\]]*", "${1}65536, 65536, 65536")));
         huge.Add(new KeyValuePair<string, byte[]>("fcnn context 256", edit("", "(\"io\": \\{[^}]*\"context\": )1", "${1}256")));
         huge.Add(new KeyValuePair<string, byte[]>("fcnn outputs 65536", edit("", "(\"outputs\": )[0-9]+", "${1}65536")));
-        huge.Add(new KeyValuePair<string, byte[]>("finger_sizes 64 x 65536", edit("", "\"finger_sizes\": \\[[^\\]]*\\]", "\"finger_sizes\": [" + string.Join(",", new string[64].Select1("65536")) + "]")));
-        huge.Add(new KeyValuePair<string, byte[]>("sincos_indices of 100000 entries", edit("", "\"sincos_indices\": \\[[^\\]]*\\]", "\"sincos_indices\": [" + string.Join(",", new string[100000].Select1("3")) + "]")));
+        huge.Add(new KeyValuePair<string, byte[]>("finger_sizes 64 x 65536", edit("", "\"finger_sizes\": \\[[^\\]]*\\]", "\"finger_sizes\": [" + string.Join(",", new string[64].Filled("65536")) + "]")));
+        huge.Add(new KeyValuePair<string, byte[]>("sincos_indices of 100000 entries", edit("", "\"sincos_indices\": \\[[^\\]]*\\]", "\"sincos_indices\": [" + string.Join(",", new string[100000].Filled("3")) + "]")));
         huge.Add(new KeyValuePair<string, byte[]>("transformer d_model 65536", edit("tr", "(\"d_model\": )[0-9]+", "${1}65536")));
         huge.Add(new KeyValuePair<string, byte[]>("transformer layers 256", edit("tr", "(\"layers\": )[0-9]+", "${1}256")));
         huge.Add(new KeyValuePair<string, byte[]>("transformer ff, embed_hidden, head_hidden 65536",
