@@ -273,14 +273,7 @@ int run_train(const TrainArgs& a) {
   std::string cfg_name = "defaults";
   if (!a.config.empty()) {
     cfg_name = a.config;
-    const std::string text = hr::read_file(cfg_name);
-    try {
-      cfg_json = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw hr::ConfigError(cfg_name + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
-    } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
-      throw hr::ConfigError(cfg_name + ": not usable JSON: " + e.what());
-    }
+    cfg_json = hr::parse_json(hr::read_file(cfg_name), cfg_name);
     if (!cfg_json.is_object()) throw hr::ConfigError(cfg_name + ": expected a JSON object");
   }
   // Flags override the config's values.

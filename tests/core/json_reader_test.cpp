@@ -105,7 +105,7 @@ TEST_CASE("JsonReader messages quote at most 80 characters of a bad value", "[co
   } catch (const ConfigError& e) {
     const std::string what = e.what();
     CHECK(what.size() < 200);
-    CHECK_THAT(what, Catch::Contains("(10000002 characters)"));
+    CHECK_THAT(what, Catch::Contains("(10000002 bytes)"));
   }
   JsonReader c(j, "c");
   try {
@@ -113,5 +113,55 @@ TEST_CASE("JsonReader messages quote at most 80 characters of a bad value", "[co
     FAIL("no error");
   } catch (const ConfigError& e) {
     CHECK(std::string(e.what()).size() < 200);
+  }
+}
+
+TEST_CASE("duplicate_key_problem: a key repeated in one object, at any depth, with both places", "[core][json]") {
+  CHECK(duplicate_key_problem(R"({"a": 1, "b": {"a": 2}, "c": [{"a": 3}, {"a": 4}]})") == "");
+  CHECK(duplicate_key_problem(R"([1, "a", "a", {"x": "a", "y": "a"}])") == "");
+  CHECK(duplicate_key_problem(R"({"a": 1, "a": 2})") ==
+        "duplicate key 'a' at line 1, column 10 (byte 9); the first is at line 1, column 2 (byte 1)");
+  // Nested in an array of objects, after strings holding quotes, braces and commas.
+  const std::string nested = "{\"list\": [{\"s\": \"x\\\",{\\\"s\\\": 1}\",\n  \"t\": 1, \"s\": 2}]}";
+  CHECK_THAT(duplicate_key_problem(nested), Catch::Contains("duplicate key 's' at line 2, column 11"));
+  // Keys compare after decoding: \u0061 is "a", a surrogate pair is one character.
+  CHECK_THAT(duplicate_key_problem(R"({"a": 1, "\u0061": 2})"), Catch::Contains("duplicate key 'a'"));
+  CHECK_THAT(duplicate_key_problem("{\"\xf0\x9f\x98\x80\": 1, \"\\ud83d\\ude00\": 2}"), Catch::Contains("duplicate key"));
+  CHECK(duplicate_key_problem(R"({"a": 1, "\u0062": 2})") == "");
+  // Deep nesting costs no stack.
+  const std::string deep = std::string(100000, '[') + R"({"k": 1, "k": 2})" + std::string(100000, ']');
+  CHECK_THAT(duplicate_key_problem(deep), Catch::Contains("duplicate key 'k'"));
+}
+
+TEST_CASE("parse_json: syntax errors and duplicate keys name the line and column", "[core][json]") {
+  CHECK(parse_json(R"({"a": [1, 2]})", "c.json")["a"][1] == 2);
+  CHECK_THROWS_WITH(parse_json("{\"a\": 1,\n \"b\": }", "c.json"),
+                    Catch::StartsWith("c.json: not valid JSON at line 2, column"));
+  CHECK_THROWS_WITH(parse_json("{\"loss\": \"bogus\", \"loss\": \"mse\"}", "c.json"),
+                    Catch::StartsWith("c.json: duplicate key 'loss' at line 1, column 19 (byte 18)"));
+  CHECK_THROWS_AS(parse_json("[1e999]", "c.json"), ConfigError);
+}
+
+TEST_CASE("json_excerpt: a value cut to a short ASCII line with its size", "[core][json]") {
+  CHECK(json_excerpt(Json::array({1, 2})) == "[1,2]");
+  const std::string big = json_excerpt(Json(std::string(1'000'000, 'x')));
+  CHECK(big.size() < 100);
+  CHECK_THAT(big, Catch::EndsWith("... (1000002 bytes)"));
+  // Invalid UTF-8 and non-ASCII never reach a terminal raw, and never throw.
+  CHECK(json_excerpt(Json(std::string("\xff\xfe"))) == "\"\\ufffd\\ufffd\"");
+  CHECK(json_excerpt(Json(std::string("\xc3\xa9"))) == "\"\\u00e9\"");
+}
+
+TEST_CASE("JsonReader::finish names a few unknown keys and counts the rest", "[core][json]") {
+  Json j = Json::object();
+  for (int i = 0; i < 100000; ++i) j["k" + std::to_string(i)] = i;
+  JsonReader r(j, "c");
+  try {
+    r.finish();
+    FAIL("no error");
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    CHECK(what.size() < 200);
+    CHECK_THAT(what, Catch::Contains("and 99995 more"));
   }
 }

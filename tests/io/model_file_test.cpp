@@ -153,3 +153,25 @@ TEST_CASE("a header nested too deeply is refused before anything recurses into i
   ok.append(reinterpret_cast<const char*>(&m), 8);
   CHECK_NOTHROW(parse_model_file(with_file_crc(ok + quoted), "quoted.hrm"));
 }
+
+TEST_CASE("a header that names a key twice is refused with where both are", "[io][model-file]") {
+  // nlohmann::json keeps the last of two equal keys: a header could say one thing to a reader
+  // that keeps the first (a C# or Python tool) and another to this one.
+  const auto file_with = [](const std::string& header) {
+    std::string file(kModelMagic, 8);
+    const std::uint32_t version = kModelFormatVersion, crc = 0;
+    const std::uint64_t n = header.size();
+    file.append(reinterpret_cast<const char*>(&version), 4);
+    file.append(reinterpret_cast<const char*>(&crc), 4);
+    file.append(reinterpret_cast<const char*>(&n), 8);
+    return with_file_crc(file + header);
+  };
+  const std::string dup = R"({"data_bytes": 0, "data_crc32": 0, "tensors": [], "data_bytes": 0})";
+  CHECK_THROWS_AS(parse_model_file(file_with(dup), "dup.hrm"), ParseError);
+  CHECK_THROWS_WITH(parse_model_file(file_with(dup), "dup.hrm"),
+                    Catch::Contains("dup.hrm") && Catch::Contains("duplicate key 'data_bytes' at line 1, column 51") &&
+                        Catch::Contains("the first is at line 1, column 2"));
+  const std::string nested = R"({"data_bytes": 0, "data_crc32": 0, "tensors": [], "training": {"complete": true, "complete": false}})";
+  CHECK_THROWS_WITH(parse_model_file(file_with(nested), "dup.hrm"), Catch::Contains("duplicate key 'complete'"));
+  CHECK_NOTHROW(parse_model_file(file_with(R"({"data_bytes": 0, "data_crc32": 0, "tensors": [], "training": {"data_bytes": 1}})"), "ok.hrm"));
+}

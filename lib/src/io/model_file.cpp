@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
 
 namespace handretarget {
 
@@ -167,6 +168,9 @@ ParsedModelFile parse_model_file(std::string_view bytes, const std::string& name
     // e.g. out_of_range 406, a number too large for a double (found by tests/fuzz).
     fail(name, std::string("header is not usable JSON: ") + e.what());
   }
+  if (const std::string dup = duplicate_key_problem(bytes.substr(kPrefix, header_len)); !dup.empty()) {
+    fail(name, "header: " + dup + ", counted from the header's first byte");
+  }
   if (!out.header.is_object()) fail(name, "header: expected a JSON object");
   const std::string_view data = bytes.substr(kPrefix + header_len);
   auto field = [&](const char* key) -> const nlohmann::json& {
@@ -175,12 +179,12 @@ ParsedModelFile parse_model_file(std::string_view bytes, const std::string& name
   };
   const nlohmann::json& data_bytes = field("data_bytes");
   if (!data_bytes.is_number_unsigned() || data_bytes.get<std::uint64_t>() != data.size()) {
-    fail(name, "header.data_bytes is " + data_bytes.dump() + " but the data section has " +
+    fail(name, "header.data_bytes is " + json_excerpt(data_bytes) + " but the data section has " +
                    std::to_string(data.size()) + " bytes (truncated or padded file)");
   }
   const nlohmann::json& crc = field("data_crc32");
   if (!crc.is_number_unsigned() || crc.get<std::uint64_t>() != crc32(data)) {
-    fail(name, "data checksum mismatch (header.data_crc32 " + crc.dump() + ", data has " +
+    fail(name, "data checksum mismatch (header.data_crc32 " + json_excerpt(crc) + ", data has " +
                    std::to_string(crc32(data)) + "): the file is corrupt");
   }
   const nlohmann::json& list = field("tensors");

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/output_paths.h"
@@ -52,15 +53,7 @@ bool glob_match(const char* p, const char* s) {
   return *p == 0;
 }
 
-nlohmann::json read_json(const std::string& path) {
-  try {
-    return nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw ConfigError(path + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
-  } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
-    throw ConfigError(path + ": not usable JSON: " + e.what());
-  }
-}
+nlohmann::json read_json(const std::string& path) { return parse_json(read_file(path), path); }
 
 std::string fmt(double v, int digits = 4) {
   char b[64];
@@ -181,7 +174,7 @@ std::vector<SuiteRun> run_suite(const SuiteOptions& o) {
   if (o.out_dir.empty()) throw ConfigError("suite: --out DIR is required");
   if (o.data.empty()) throw ConfigError("suite: --data needs at least one CSV");
   const auto files = suite_config_files(o);
-  if (files.empty()) throw ConfigError("suite: no config matches --only '" + o.only + "'");
+  if (files.empty()) throw ConfigError("suite: no config matches --only " + quote_excerpt(o.only));
   check_suite_paths(o, files);
   auto log = [&](const std::string& s) {
     if (o.log) o.log(s);

@@ -7,6 +7,7 @@
 #include <limits>
 #include <set>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -48,6 +49,29 @@ constexpr const char* enum_name(E value, const EnumName<E> (&names)[N]) {
 // v as messages print it: integers without a fraction ("1000000"), others shortest ("2.5e-05").
 std::string format_number(double v);
 
+// A JSON value as an error message shows it: its compact dump in ASCII (other characters as
+// \uXXXX, invalid UTF-8 replaced), cut after max_chars with the full size after it:
+// [1,2,3,4,...] (10000000 bytes). Every message that echoes a value read from a file goes
+// through this or quote_excerpt (core/quote.h), so a message stays one short line.
+std::string json_excerpt(const nlohmann::json& v, std::size_t max_chars = 60);
+
+// Where byte offset `at` of text is, as messages print it: "line 3, column 14 (byte 41)";
+// lines and columns count from 1, columns in bytes.
+std::string text_position(std::string_view text, std::size_t at);
+
+// The first object key, at any depth, that repeats an earlier key of the same object (keys
+// compared after their escapes are decoded, so "a" and "\u0061" are one key), as
+// "duplicate key 'loss' at line 3, column 5 (byte 40); the first is at line 2, column 5
+// (byte 22)"; "" when there is none. text must be valid JSON (parse it first): this checks
+// keys, not syntax. nlohmann::json keeps the last of two equal keys silently, so every JSON
+// this project reads (configs, suites, model headers) goes through it.
+std::string duplicate_key_problem(std::string_view text);
+
+// text parsed as one JSON value, for name's messages. ConfigError "<name>: not valid JSON at
+// line L, column C (byte B)", "<name>: not usable JSON: ..." (a number beyond double's range) or
+// "<name>: duplicate key ..." (above).
+nlohmann::json parse_json(std::string_view text, const std::string& name);
+
 class JsonReader {
  public:
   // path names the object in messages, e.g. "fcnn.json: model".
@@ -81,7 +105,7 @@ class JsonReader {
       try {
         return v.get<T>();
       } catch (const nlohmann::json::exception&) {
-        throw ConfigError(path_ + "." + key + ": expected " + type_name<T>() + ", got " + v.dump());
+        throw ConfigError(path_ + "." + key + ": expected " + type_name<T>() + ", got " + json_excerpt(v));
       }
     }
   }
