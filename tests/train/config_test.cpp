@@ -102,9 +102,13 @@ TEST_CASE("config: the edges of each range are accepted", "[train][config]") {
          {"adam_eps", 1},
          {"threads", 256},
          {"sin_weight", 0},
-         {"geodesic_weight", 1000},
          {"plateau", {{"patience", 0}, {"min_lr", 1}, {"threshold", 0}}}}}},
       "edges");
+  // geodesic_weight only applies to loss mse+geodesic (a rotation encoding).
+  CHECK(TrainConfig::from_json({{"encoding", {{"name", "rot6d"}}},
+                                {"training", {{"loss", "mse+geodesic"}, {"geodesic_weight", 1000}}}},
+                               "edges")
+            .geodesic_weight == 1000);
   CHECK(c.epochs == 1000000);
   CHECK(c.context == 256);
   CHECK(c.threads == 256);
@@ -141,4 +145,91 @@ TEST_CASE("training.threads defaults to the hardware's threads, capped", "[train
   CHECK(TrainConfig{}.threads == want);
   CHECK(TrainConfig::from_json(nlohmann::json::object(), "c.json").threads == want);
   CHECK(TrainConfig::from_json({{"training", {{"threads", 1}}}}, "c.json").threads == 1);
+}
+
+TEST_CASE("config: a key that only matters in another mode is refused, naming the key and why", "[train][config]") {
+  struct Case {
+    Json config;
+    const char* key;   // the full key path the message must name
+    const char* mode;  // the setting that makes it do nothing
+  };
+  const Case cases[] = {
+      {{{"training", {{"warmup_epochs", 5}}}}, "training.warmup_epochs", "training.schedule is \"plateau\""},
+      {{{"training", {{"schedule", "plateau"}, {"warmup_epochs", 1}}}}, "training.warmup_epochs", "schedule"},
+      {{{"training", {{"schedule", "cosine"}, {"plateau", {{"patience", 3}}}}}}, "training.plateau.patience",
+       "training.schedule is \"cosine\""},
+      {{{"training", {{"schedule", "cosine"}, {"plateau", {{"factor", 0.25}}}}}}, "training.plateau.factor", "cosine"},
+      {{{"training", {{"schedule", "cosine"}, {"plateau", {{"min_lr", 1e-6}}}}}}, "training.plateau.min_lr", "cosine"},
+      {{{"training", {{"schedule", "cosine"}, {"plateau", {{"threshold", 0.01}}}}}}, "training.plateau.threshold",
+       "cosine"},
+      {{{"data", {{"filter", false}, {"zscore_threshold", 3}}}}, "data.zscore_threshold", "data.filter is false"},
+      {{{"data", {{"filter", false}, {"filter_test", "always"}}}}, "data.filter_test", "data.filter is false"},
+      {{{"split", {{"statistics", "all"}}}, {"data", {{"filter_test", "never"}}}}, "data.filter_test",
+       "split.statistics is \"all\""},
+      {{{"split", {{"selection", "test"}, {"validation_fraction", 0.3}}}}, "split.validation_fraction",
+       "split.selection is \"test\""},
+      {{{"protocol", "published"}, {"split", {{"validation_fraction", 0.3}}}}, "split.validation_fraction",
+       "selection is \"test\""},
+      {{{"split", {{"mode", "time"}, {"seed", 7}}}}, "split.seed", "split.mode is \"time\""},
+      {{{"training", {{"loss", "mse"}, {"sin_weight", 3}}}}, "training.sin_weight", "training.loss is \"mse\""},
+      {{{"encoding", {{"name", "euler-raw"}}}, {"training", {{"sin_weight", 3}}}}, "training.sin_weight",
+       "has no .sin columns"},
+      {{{"training", {{"geodesic_weight", 2}}}}, "training.geodesic_weight", "training.loss is \"weighted_mse\""},
+      {{{"encoding", {{"name", "rot6d"}}}, {"training", {{"loss", "geodesic"}, {"geodesic_weight", 2}}}},
+       "training.geodesic_weight", "training.loss is \"geodesic\""},
+  };
+  for (const Case& c : cases) {
+    INFO(c.config.dump());
+    const std::string e = error_of(c.config);
+    CHECK_THAT(e, Catch::Contains(std::string("c.json.") + c.key + ": is set (to "));
+    CHECK_THAT(e, Catch::Contains(std::string("does nothing because ")) && Catch::Contains(c.mode));
+  }
+  // Each applies where its mode is on, and a key at its default is accepted anywhere.
+  CHECK(error_of({{"training", {{"schedule", "cosine"}, {"warmup_epochs", 5}}}}) == "(accepted)");
+  CHECK(error_of({{"training", {{"plateau", {{"patience", 3}}}, {"warmup_epochs", 0}}}}) == "(accepted)");
+  CHECK(error_of({{"data", {{"filter", false}, {"zscore_threshold", 2.5}, {"filter_test", "auto"}}}}) == "(accepted)");
+  CHECK(error_of({{"split", {{"mode", "random"}, {"seed", 7}}}}) == "(accepted)");
+  CHECK(error_of({{"split", {{"selection", "test"}, {"validation_fraction", 0}}}}) == "(accepted)");
+  CHECK(error_of({{"training", {{"sin_weight", 3}}}}) == "(accepted)");
+}
+
+TEST_CASE("config: what to_json writes reads back in every mode (model headers keep it)", "[train][config]") {
+  const Json modes[] = {
+      Json::object(),
+      {{"training", {{"schedule", "cosine"}, {"warmup_epochs", 5}}}},
+      {{"data", {{"filter", false}}}},
+      {{"protocol", "published"}},
+      {{"split", {{"mode", "time"}, {"selection", "test"}, {"validation_fraction", 0}}}},
+      {{"encoding", {{"name", "rot6d"}}}, {"training", {{"loss", "mse+geodesic"}, {"geodesic_weight", 3}}}},
+  };
+  for (const Json& m : modes) {
+    INFO(m.dump());
+    const TrainConfig c = TrainConfig::from_json(m, "c.json");
+    CHECK(TrainConfig::from_json(c.to_json(), "header").to_json() == c.to_json());
+  }
+}
+
+TEST_CASE("config files: a key given twice is refused with its line and column, at any depth", "[train][config]") {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "handretarget-config-dup";
+  std::filesystem::create_directories(dir);
+  const auto error_of_file = [&](const std::string& text) {
+    const std::string path = (dir / "c.json").string();
+    std::ofstream(path, std::ios::binary) << text;
+    try {
+      TrainConfig::from_file(path);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  CHECK_THAT(error_of_file("{\"training\": {\"loss\": \"bogus\",\n \"loss\": \"mse\"}}"),
+             Catch::Contains("c.json: duplicate key 'loss' at line 2, column 2 (byte 32); the first is at line 1, "
+                             "column 15 (byte 14)"));
+  CHECK_THAT(error_of_file("{\"epochs\": 1, \"data\": {}, \"data\": {}}"), Catch::Contains("duplicate key 'data'"));
+  // The same key in two different objects is no duplicate; an escaped spelling of a key is one.
+  CHECK(error_of_file("{\"data\": {\"context\": 1}, \"training\": {\"epochs\": 2}, \"synergy\": {}}") ==
+        "(accepted)");
+  CHECK_THAT(error_of_file("{\"data\": {\"context\": 1, \"con\\u0074ext\": 2}}"), Catch::Contains("duplicate key 'context'"));
+  CHECK_THAT(error_of_file("{\"data\": {\"context\": 1,}}"), Catch::Contains("c.json: not valid JSON at line 1, column"));
+  std::filesystem::remove_all(dir);
 }

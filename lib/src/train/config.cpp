@@ -1,10 +1,14 @@
 #include "handretarget/train/config.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <thread>
+#include <utility>
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/train/losses.h"
 #include "handretarget/train/option_limits.h"
@@ -16,7 +20,20 @@ int default_training_threads() {
   return std::clamp(static_cast<int>(hw), 1, kDefaultTrainingThreadsCap);
 }
 
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+std::string quoted(const char* s) { return std::string("\"") + s + "\""; }
+
+// A key that only matters in another mode, given a value that would change something there:
+// refused rather than accepted and ignored. Keys at their defaults pass, so a config written
+// by to_json (every key, as model headers keep it) reads back.
+std::string ignored(const std::string& value, const std::string& because, const std::string& hint) {
+  return "is set (to " + value + ") but does nothing because " + because + "; remove it, or " + hint;
+}
+}  // namespace
+
 TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& source) {
+  const TrainConfig kDefaults;
   TrainConfig c;
   JsonReader r(j, source);
   r.get<std::string>("description", "");
@@ -41,6 +58,16 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
     c.filter_test = d.get_enum("filter_test", c.filter_test, kFilterTestNames);
     c.input_tolerance = d.get_number("input_tolerance", c.input_tolerance, Range::closed_open(0, 0.5));
     d.finish();
+    if (!c.filter) {
+      if (c.zscore_threshold != kDefaults.zscore_threshold) {
+        d.fail("zscore_threshold", ignored(format_number(c.zscore_threshold), "data.filter is false (no outlier filter)",
+                                           "set data.filter to true"));
+      }
+      if (c.filter_test != kDefaults.filter_test) {
+        d.fail("filter_test", ignored(quoted(enum_name(c.filter_test, kFilterTestNames)),
+                                      "data.filter is false (no outlier filter)", "set data.filter to true"));
+      }
+    }
   }
   {
     JsonReader s = r.child("split");
@@ -53,6 +80,22 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
     s.finish();
     if (c.selection == Selection::kValidation && c.validation_fraction == 0) {
       s.fail("validation_fraction", "must be > 0 when selection is \"validation\"");
+    }
+    // 0 says what selection "test" does (no validation part), so it passes too.
+    if (c.selection == Selection::kTest && c.validation_fraction != 0 &&
+        c.validation_fraction != kDefaults.validation_fraction) {
+      s.fail("validation_fraction", ignored(format_number(c.validation_fraction),
+                                            "split.selection is \"test\" (no validation part is carved out)",
+                                            "set split.selection to \"validation\""));
+    }
+    if (c.split == SplitMode::kTime && c.split_seed != kDefaults.split_seed) {
+      s.fail("seed", ignored(std::to_string(c.split_seed), "split.mode is \"time\" (contiguous blocks, no draw)",
+                             "set split.mode to \"random\""));
+    }
+    if (c.statistics == Statistics::kAll && c.filter && c.filter_test != kDefaults.filter_test) {
+      r.fail("data.filter_test", ignored(quoted(enum_name(c.filter_test, kFilterTestNames)),
+                                         "split.statistics is \"all\" (each file is filtered before the split)",
+                                         "set split.statistics to \"train\""));
     }
   }
   {
@@ -94,11 +137,44 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
     const auto name = c.encoding.find("name");
     const std::string enc = name == c.encoding.end() ? "euler-sincos"
                             : name->is_string()      ? name->get<std::string>()
-                                                     : name->dump();
+                                                     : json_excerpt(*name);
+    if (c.schedule != Schedule::kCosine && c.warmup_epochs != kDefaults.warmup_epochs) {
+      t.fail("warmup_epochs", ignored(std::to_string(c.warmup_epochs), "training.schedule is \"plateau\" (the warm-up "
+                                      "belongs to the cosine schedule)", "set training.schedule to \"cosine\""));
+    }
+    if (c.schedule == Schedule::kCosine) {
+      const PlateauOptions& p = c.plateau;
+      const PlateauOptions& q = kDefaults.plateau;
+      const std::pair<const char*, double> set[] = {
+          {"patience", p.patience != q.patience ? p.patience : kNaN},
+          {"factor", p.factor != q.factor ? p.factor : kNaN},
+          {"min_lr", p.min_lr != q.min_lr ? p.min_lr : kNaN},
+          {"threshold", p.threshold != q.threshold ? p.threshold : kNaN}};
+      for (const auto& [key, value] : set) {
+        if (std::isnan(value)) continue;
+        t.fail(std::string("plateau.") + key,
+               ignored(format_number(value), "training.schedule is \"cosine\" (the plateau options belong to the "
+                                             "plateau schedule)",
+                       "set training.schedule to \"plateau\""));
+      }
+    }
+    if (c.sin_weight != kDefaults.sin_weight && (c.loss != LossKind::kWeightedMse || enc != "euler-sincos")) {
+      t.fail("sin_weight", ignored(format_number(c.sin_weight),
+                                   c.loss != LossKind::kWeightedMse
+                                       ? std::string("training.loss is \"") + enum_name(c.loss, kLossNames) + "\""
+                                       : "the encoding " + quote_excerpt(enc, '"') + " has no .sin columns",
+                                   "use training.loss \"weighted_mse\" with encoding \"euler-sincos\" (it weights "
+                                   "that encoding's .sin columns)"));
+    }
+    if (c.geodesic_weight != kDefaults.geodesic_weight && c.loss != LossKind::kMseGeodesic) {
+      t.fail("geodesic_weight", ignored(format_number(c.geodesic_weight),
+                                        std::string("training.loss is \"") + enum_name(c.loss, kLossNames) + "\"",
+                                        "set training.loss to \"mse+geodesic\""));
+    }
     if (loss_uses_geodesic(c.loss) && !encoding_has_geodesic_loss(enc)) {
       // No differentiable Euler -> rotation path: docs/rotations.md says why.
       t.fail("loss", std::string("\"") + enum_name(c.loss, kLossNames) + "\" needs a rotation-valued encoding (encoding.name \"rot6d\" or \"quat\"), "
-             "but encoding.name is \"" + enc + "\"");
+             "but encoding.name is " + quote_excerpt(enc, '"'));
     }
   }
   {
@@ -114,16 +190,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& s
 }
 
 TrainConfig TrainConfig::from_file(const std::string& path) {
-  const std::string text = read_file(path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw ConfigError(path + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
-  } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
-    throw ConfigError(path + ": not usable JSON: " + e.what());
-  }
-  return from_json(j, path);
+  return from_json(parse_json(read_file(path), path), path);
 }
 
 nlohmann::json TrainConfig::to_json() const {
