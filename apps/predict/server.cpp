@@ -11,6 +11,8 @@
 
 #include <asio.hpp>
 
+#include "handretarget/core/quote.h"
+
 #include "platform.h"
 
 namespace handretarget::app {
@@ -104,7 +106,7 @@ class Server {
     asio::error_code ec;
     std::string host = options_.host == "localhost" ? "127.0.0.1" : options_.host;
     const asio::ip::address addr = asio::ip::make_address(host, ec);
-    if (ec) throw std::runtime_error("--host '" + options_.host + "' is not an IP address (e.g. 127.0.0.1 or ::1)");
+    if (ec) throw std::runtime_error("--host " + quote_excerpt(options_.host) + " is not an IP address (e.g. 127.0.0.1 or ::1)");
     if (!addr.is_loopback() && !options_.allow_remote) {
       throw std::runtime_error("--host " + options_.host +
                                " is not a loopback address; the protocol has no authentication, so "

@@ -170,3 +170,35 @@ TEST_CASE("tensors must match the architecture exactly, and sizes must agree", "
                       Catch::Contains("t.hrm") && Catch::Contains(c.what));
   }
 }
+
+TEST_CASE("a header value of a megabyte is echoed as a short excerpt with its size", "[io][model-file][values]") {
+  const std::string mb(1 << 20, 'x');
+  const nlohmann::json big_array = nlohmann::json::array({mb});
+  const std::vector<std::pair<const char*, Edit>> cases = {
+      {"format", [&](auto& h, auto&) { h["format"] = mb; }},
+      {"synergy.mode", [&](auto& h, auto&) { h["synergy"]["mode"] = mb; }},
+      {"encoding name", [&](auto& h, auto&) { h["encoding"]["name"] = mb; }},
+      {"encoding key", [&](auto& h, auto&) { h["encoding"][mb] = 1; }},
+      {"layout letters", [&](auto& h, auto&) { h["layout"]["letters"] = mb; }},
+      {"layout n_angles", [&](auto& h, auto&) { h["layout"]["n_angles"] = big_array; }},
+      {"scaler type", [&](auto& h, auto&) { h["scaler"]["type"] = mb; }},
+      {"scaler mean", [&](auto& h, auto&) { h["scaler"]["mean"][0] = mb; }},
+      {"preprocessing.context", [&](auto& h, auto&) { h["preprocessing"]["context"] = big_array; }},
+      {"architecture type", [&](auto& h, auto&) { h["architecture"]["type"] = mb; }},
+      {"architecture between", [&](auto& h, auto&) { h["architecture"]["between"][0] = mb; }},
+      {"data_bytes", [&](auto& h, auto&) { h["data_bytes"] = big_array; }},
+  };
+  for (const auto& [what, edit] : cases) {
+    INFO(what);
+    std::string message = "(accepted)";
+    try {
+      parse_trained_model(altered(model_bytes("fcnn"), edit), "big.hrm");
+    } catch (const std::exception& e) {
+      message = e.what();
+    }
+    INFO(message.substr(0, 300));
+    CHECK_THAT(message, Catch::StartsWith("big.hrm"));
+    CHECK(message.size() < 400);
+    CHECK_THAT(message, Catch::Contains("bytes)"));
+  }
+}

@@ -3,6 +3,8 @@
 #include <string>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/data/euler_encoding.h"
 #include "handretarget/data/rotation_encoding.h"
 
@@ -42,7 +44,7 @@ OnnxValue TargetEncoding::lower_decode_onnx(const OnnxValue&) const {
 
 std::unique_ptr<TargetEncoding> make_encoding(const HandLayout& layout, const nlohmann::json& spec) {
   if (!spec.is_object()) {
-    throw ConfigError("encoding: expected an object like {\"name\": \"euler-sincos\"}, got " + spec.dump());
+    throw ConfigError("encoding: expected an object like {\"name\": \"euler-sincos\"}, got " + json_excerpt(spec));
   }
   const auto it = spec.find("name");
   if (it == spec.end() || !it->is_string()) {
@@ -52,7 +54,7 @@ std::unique_ptr<TargetEncoding> make_encoding(const HandLayout& layout, const nl
   for (const Entry& e : kEncodings) {
     if (name == e.name) return e.make(layout, spec);
   }
-  throw ConfigError("encoding: key 'name' is '" + name + "'; known encodings are " + known_names());
+  throw ConfigError("encoding: key 'name' is " + quote_excerpt(name) + "; known encodings are " + known_names());
 }
 
 }  // namespace handretarget

@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/rotation.h"
 
@@ -47,7 +49,7 @@ void reject_unknown_keys(const nlohmann::json& spec, const char* name,
     const std::string& key = item.key();
     if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; }) ==
         allowed.end()) {
-      throw ConfigError(std::string("encoding '") + name + "': unknown key '" + key + "'");
+      throw ConfigError(std::string("encoding '") + name + "': unknown key " + quote_excerpt(key));
     }
   }
 }
@@ -239,7 +241,7 @@ std::unique_ptr<TargetEncoding> make_sincos_encoding(const HandLayout& layout, c
   std::vector<int> indices;
   for (const auto& v : *it) {
     if (!v.is_number_integer()) {
-      throw ConfigError("encoding 'euler-sincos': key 'sincos_indices' has " + v.dump() +
+      throw ConfigError("encoding 'euler-sincos': key 'sincos_indices' has " + json_excerpt(v) +
                         ", expected integers");
     }
     const long long i = v.get<long long>();

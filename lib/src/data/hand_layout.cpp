@@ -3,6 +3,8 @@
 #include <string_view>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 
 namespace handretarget {
 
@@ -35,12 +37,12 @@ HandLayout HandLayout::from_letters(const std::string& letters) {
   for (char c : letters) {
     const int rank = letter_rank(c);
     if (rank < 0) {
-      throw ConfigError("hand layout: letters \"" + letters + "\" has '" + std::string(1, c) +
-                        "'; expected a subsequence of \"TIMRP\" (Thumb, Index, Middle, Ring, Pinky)");
+      throw ConfigError("hand layout: letters " + quote_excerpt(letters, '"') + " has " + quote_excerpt(std::string(1, c)) +
+                        "; expected a subsequence of \"TIMRP\" (Thumb, Index, Middle, Ring, Pinky)");
     }
     if (rank <= last) {
-      throw ConfigError("hand layout: letters \"" + letters +
-                        "\" must be a subsequence of \"TIMRP\": each finger once, in that order");
+      throw ConfigError("hand layout: letters " + quote_excerpt(letters, '"') +
+                        " must be a subsequence of \"TIMRP\": each finger once, in that order");
     }
     last = rank;
   }
@@ -103,14 +105,14 @@ HandLayout HandLayout::from_json(const nlohmann::json& j) {
   const auto n = j.find("n_angles");
   if (n != j.end()) {
     if (!n->is_number_integer() || n->get<long long>() != layout.n_angles()) {
-      throw ConfigError("hand layout: key 'n_angles' is " + n->dump() + " but letters \"" +
+      throw ConfigError("hand layout: key 'n_angles' is " + json_excerpt(*n) + " but letters \"" +
                         layout.letters() + "\" give " + std::to_string(layout.n_angles()));
     }
   }
   for (const auto& [key, value] : j.items()) {
     (void)value;
     if (key != "letters" && key != "n_angles") {
-      throw ConfigError("hand layout: unknown key '" + key + "' (expected 'letters', 'n_angles')");
+      throw ConfigError("hand layout: unknown key " + quote_excerpt(key) + " (expected 'letters', 'n_angles')");
     }
   }
   return layout;

@@ -8,6 +8,8 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/shape.h"
+#include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/data/rotation.h"
 
 namespace handretarget {
@@ -287,7 +289,7 @@ std::vector<Quat> parse_reference(const HandLayout& layout, const nlohmann::json
     throw ConfigError("encoding quat: key 'reference' must be an array of " +
                       std::to_string(layout.n_joints()) +
                       " quaternions [w,x,y,z] (one per joint of layout " + layout.letters() +
-                      "), got " + r.dump());
+                      "), got " + json_excerpt(r));
   }
   for (int j = 0; j < layout.n_joints(); ++j) {
     const nlohmann::json& q = r[j];
@@ -300,7 +302,7 @@ std::vector<Quat> parse_reference(const HandLayout& layout, const nlohmann::json
     }
     if (!ok) {
       throw ConfigError("encoding quat: key 'reference[" + std::to_string(j) +
-                        "]' must be 4 finite numbers [w,x,y,z], not all zero, got " + q.dump());
+                        "]' must be 4 finite numbers [w,x,y,z], not all zero, got " + json_excerpt(q));
     }
   }
   return refs;
@@ -311,7 +313,7 @@ void check_keys(const nlohmann::json& spec, const std::string& name,
   for (const auto& [key, value] : spec.items()) {
     bool known = false;
     for (const char* a : allowed) known = known || key == a;
-    if (!known) throw ConfigError("encoding " + name + ": unknown key '" + key + "'");
+    if (!known) throw ConfigError("encoding " + name + ": unknown key " + quote_excerpt(key));
   }
 }
 
@@ -321,7 +323,7 @@ std::unique_ptr<TargetEncoding> make_rotation_encoding(const HandLayout& layout,
                                                        const nlohmann::json& spec) {
   if (!spec.is_object() || !spec.contains("name") || !spec.at("name").is_string()) {
     throw ConfigError("encoding: key 'name' must be a string (\"rot6d\" or \"quat\"), spec is " +
-                      spec.dump());
+                      json_excerpt(spec));
   }
   const std::string name = spec.at("name").get<std::string>();
   if (name == "rot6d") {
@@ -332,8 +334,8 @@ std::unique_ptr<TargetEncoding> make_rotation_encoding(const HandLayout& layout,
     check_keys(spec, name, {"name", "reference"});
     return std::make_unique<QuatEncoding>(layout, parse_reference(layout, spec));
   }
-  throw ConfigError("encoding: key 'name': unknown rotation encoding '" + name +
-                    "' (expected \"rot6d\" or \"quat\")");
+  throw ConfigError("encoding: key 'name': unknown rotation encoding " + quote_excerpt(name) +
+                    " (expected \"rot6d\" or \"quat\")");
 }
 
 }  // namespace handretarget

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
 
 namespace handretarget {
 
@@ -20,7 +21,7 @@ Eigen::RowVectorXd vector_from_json(const nlohmann::json& j, const char* key) {
   Eigen::Index k = 0;
   for (const auto& x : *it) {
     if (!x.is_number()) {
-      throw ConfigError(std::string("StandardScaler: key '") + key + "' has " + x.dump() + ", expected a number");
+      throw ConfigError(std::string("StandardScaler: key '") + key + "' has " + json_excerpt(x) + ", expected a number");
     }
     v(k++) = x.get<double>();
   }
@@ -124,7 +125,7 @@ StandardScaler StandardScaler::from_json(const nlohmann::json& j) {
   if (!j.is_object()) throw ConfigError("StandardScaler: expected a JSON object");
   const auto type = j.find("type");
   if (type != j.end() && (!type->is_string() || type->get<std::string>() != "StandardScaler")) {
-    throw ConfigError("StandardScaler: key 'type' is " + type->dump() + ", expected \"StandardScaler\"");
+    throw ConfigError("StandardScaler: key 'type' is " + json_excerpt(*type) + ", expected \"StandardScaler\"");
   }
   return StandardScaler(vector_from_json(j, "mean"), vector_from_json(j, "scale"));
 }

@@ -6,6 +6,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/random.h"
+#include "handretarget/core/quote.h"
 
 namespace handretarget {
 
@@ -115,13 +116,13 @@ std::vector<int> file_indices(const std::vector<Recording>& recordings, const st
       const std::string& src = recordings[f].source;
       if (src == name || std::filesystem::path(src).filename() == name) {
         if (found >= 0) {
-          throw ConfigError("file_indices: '" + name + "' matches both " + recordings[found].source +
+          throw ConfigError("file_indices: " + quote_excerpt(name) + " matches both " + recordings[found].source +
                             " and " + src + "; give the full path");
         }
         found = static_cast<int>(f);
       }
     }
-    if (found < 0) throw ConfigError("file_indices: no loaded recording is named '" + name + "'");
+    if (found < 0) throw ConfigError("file_indices: no loaded recording is named " + quote_excerpt(name));
     out.push_back(found);
   }
   return out;

@@ -6,6 +6,8 @@
 #include <sstream>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_file.h"
 #include "handretarget/models/fcnn.h"
@@ -32,7 +34,7 @@ void check_float_range(const nlohmann::json& j, const std::string& path, const s
   if (j.is_number_float()) {
     const double v = j.get<double>();
     if (!(std::abs(v) <= static_cast<double>(std::numeric_limits<float>::max()))) {
-      throw ParseError(name + ": " + path + " is " + j.dump() +
+      throw ParseError(name + ": " + path + " is " + json_excerpt(j) +
                        ", outside the float32 range prediction computes in (magnitude at most " +
                        number_text(std::numeric_limits<float>::max()) + ")");
     }
@@ -183,11 +185,11 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
   ParsedModelFile file = parse_model_file(bytes, name);
   const nlohmann::json& h = file.header;
   auto field = [&](const char* key) -> const nlohmann::json& {
-    if (!h.contains(key)) throw ParseError(name + ": header: missing field '" + key + "'");
+    if (!h.contains(key)) throw ParseError(name + ": header: missing field " + quote_excerpt(key));
     return h.at(key);
   };
   if (field("format") != "handretarget-model") {
-    throw ParseError(name + ": header.format is " + field("format").dump() +
+    throw ParseError(name + ": header.format is " + json_excerpt(field("format")) +
                      ", expected \"handretarget-model\"");
   }
   // The parts prediction reads; "training" is for people and is not used.
@@ -212,8 +214,8 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
       m.synergy_mode = syn.at("mode").get<std::string>();
       if (m.synergy_mode != "none" && m.synergy_mode != "pca-output" && m.synergy_mode != "pca-loss" &&
           m.synergy_mode != "ae-latent") {
-        throw ParseError(name + ": header.synergy.mode \"" + m.synergy_mode +
-                         "\" is not one of none, pca-output, pca-loss, ae-latent");
+        throw ParseError(name + ": header.synergy.mode " + quote_excerpt(m.synergy_mode, '"') +
+                         " is not one of none, pca-output, pca-loss, ae-latent");
       }
       if (syn.contains("pca")) m.pca = Pca::from_json(syn.at("pca"), "pca");
       if (syn.contains("autoencoder")) {
@@ -237,7 +239,7 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
   if (m.preprocessing.is_object() && m.preprocessing.contains("context")) {
     const nlohmann::json& c = m.preprocessing.at("context");
     if (!c.is_number_integer() || c.get<long long>() != m.context()) {
-      throw ParseError(name + ": header.preprocessing.context is " + c.dump() +
+      throw ParseError(name + ": header.preprocessing.context is " + json_excerpt(c) +
                        " but header.architecture.io.context is " + std::to_string(m.context()) +
                        "; they must be the same number of frames");
     }

@@ -3,6 +3,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/ops/matmul.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/models/io_json.h"
 
 namespace handretarget {
@@ -22,7 +23,7 @@ FcnnOptions FcnnOptions::from_json(const nlohmann::json& j, const std::string& p
   }
   for (const auto& b : o.between) {
     if (b != "batchnorm" && b != "dropout" && b != "none") {
-      r.fail("between", "'" + b + "' is not one of batchnorm, dropout, none");
+      r.fail("between", quote_excerpt(b) + " is not one of batchnorm, dropout, none");
     }
   }
   return o;

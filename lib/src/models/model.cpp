@@ -5,6 +5,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/models/fcnn.h"
 #include "handretarget/models/io_json.h"
 #include "handretarget/models/transformer.h"
@@ -84,7 +85,7 @@ std::unique_ptr<Model> make_model(const nlohmann::json& options, const ModelIo& 
                         [&] { model = std::make_unique<HandTransformer>(o, io, seed); });
   } else {
     // Further architectures register here.
-    throw ConfigError("model.type: '" + type + "' is not one of fcnn, transformer");
+    throw ConfigError("model.type: " + quote_excerpt(type) + " is not one of fcnn, transformer");
   }
   return model;
 }

@@ -8,6 +8,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/shape.h"
+#include "handretarget/core/json_reader.h"
 
 namespace handretarget {
 
@@ -150,7 +151,7 @@ Pca Pca::from_json(const nlohmann::json& j, const std::string& path) {
   };
   Pca p;
   try {
-    if (get("type") != "PCA") throw ConfigError(path + ".type: expected \"PCA\", got " + get("type").dump());
+    if (get("type") != "PCA") throw ConfigError(path + ".type: expected \"PCA\", got " + json_excerpt(get("type")));
     const int k = get("n_components").get<int>();
     const int d = get("n_features").get<int>();
     const auto mean = get("mean").get<std::vector<double>>();

@@ -5,6 +5,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/ops/elementwise.h"
 #include "handretarget/core/ops/reduce.h"
+#include "handretarget/core/json_reader.h"
 #include "handretarget/models/model.h"
 #include "handretarget/train/epoch_loop.h"
 #include "handretarget/train/optimizer.h"
@@ -108,7 +109,7 @@ nlohmann::json SynergyObjective::model_options(const nlohmann::json& model) cons
     const Index k = pca_->n_components();
     if (o.contains("synergy_outputs") && o["synergy_outputs"].is_number_integer() &&
         o["synergy_outputs"].get<Index>() != 0 && o["synergy_outputs"].get<Index>() != k) {
-      throw ConfigError("model.synergy_outputs is " + o["synergy_outputs"].dump() + " but synergy mode pca-output has " +
+      throw ConfigError("model.synergy_outputs is " + json_excerpt(o["synergy_outputs"]) + " but synergy mode pca-output has " +
                         std::to_string(k) + " components; leave it out (it is set from synergy.components)");
     }
     o["synergy_outputs"] = k;
