@@ -10,6 +10,7 @@
 #include "handretarget/data/synthetic.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_file.h"
+#include "handretarget/train/metrics.h"
 #include "handretarget/train/trainer.h"
 #include "support/memory_limit.h"
 
@@ -218,4 +219,38 @@ TEST_CASE("real recordings: a short FCNN run beats the SDK baseline and a justif
   // scaler or decoder gives > 10 deg, so 4 deg separates them with room for seed noise.
   CHECK(r.metrics["mae_deg"].get<double>() < 4.0);
   CHECK(r.metrics["mae_deg"].get<double>() < r.metrics["baseline"]["mae_deg"].get<double>());
+}
+
+TEST_CASE("figures over no rows are refused, saying what removed the rows", "[train][e2e][rows]") {
+  const Recording rec = synthesize({.fingers = 3, .rows = 600, .seed = 3});
+  TrainConfig c = quick_config(1);
+  c.threads = 1;
+  const TrainedModel m = train_model(c, {rec}, {}, {}).model;
+
+  // eval: an outlier filter that drops every row (a z-score of 1e-300 keeps only exact means).
+  CHECK_THROWS_WITH(evaluate_model(m, {rec}, 1e-300),
+                    Catch::Contains("outlier filter (--filter 1e-300) dropped all 600 rows"));
+  CHECK(evaluate_model(m, {rec}, 0.0)["rows"] == 600);
+  // The metrics themselves refuse no rows, whoever calls them.
+  CHECK_THROWS_WITH(angle_metrics(Eigen::MatrixXd(0, 27), Eigen::MatrixXd(0, 27)), Catch::Contains("no rows"));
+
+  // train: a filter that leaves no training rows, a split that leaves no validation rows.
+  TrainConfig tight = c;
+  tight.zscore_threshold = 1e-300;
+  CHECK_THROWS_WITH(train_model(tight, {rec}, {}, {}),
+                    Catch::Contains("0 training") && Catch::Contains("the outlier filter (z > 1e-300) then dropped"));
+  TrainConfig no_val = c;
+  no_val.filter = false;
+  no_val.split = SplitMode::kTime;
+  no_val.validation_fraction = 1e-9;  // of 480 training rows: none
+  CHECK_THROWS_WITH(train_model(no_val, {rec}, {}, {}),
+                    Catch::Contains("0 validation") && Catch::Contains("1 validation row") &&
+                        Catch::Contains("the split gave"));
+  // A test file the filter empties (filter_test "always").
+  TrainConfig test_filtered = c;
+  test_filtered.filter_test = FilterTest::kAlways;
+  Recording odd = synthesize({.fingers = 3, .rows = 50, .seed = 4});
+  odd.angles.setConstant(179.0);  // far from the training rows' statistics in every angle
+  CHECK_THROWS_WITH(train_model(test_filtered, {rec}, {odd}, {}),
+                    Catch::Contains(" 0 test rows") && Catch::Contains("the test files 50"));
 }

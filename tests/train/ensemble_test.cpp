@@ -66,7 +66,7 @@ TEST_CASE("chordal mean of Euler predictions: twin triples are one pose", "[trai
   CHECK_THROWS_AS(chordal_mean_angles(layout, {a, Eigen::MatrixXd::Zero(3, n)}), ShapeError);
 }
 
-TEST_CASE("ensemble evaluation: identical members give the model's figures; mismatches refused",
+TEST_CASE("ensemble evaluation: a member given twice is refused; mismatches refused",
           "[train][ensemble][e2e]") {
   const Recording train = synthesize({.fingers = 3, .rows = 800, .seed = 8});
   const Recording test = synthesize({.fingers = 3, .rows = 200, .seed = 9});
@@ -76,11 +76,15 @@ TEST_CASE("ensemble evaluation: identical members give the model's figures; mism
   c.seed = 1;
   const TrainResult two = train_model(c, {train}, {test}, {});
   const nlohmann::json single = evaluate_model(one.model, {test});
-  const nlohmann::json same = evaluate_ensemble({&one.model, &one.model}, {"a", "a"}, {test});
-  CHECK(same["ensemble_members"] == 2);
-  CHECK(same["geod_deg"].get<double>() == Approx(single["geod_deg"].get<double>()).epsilon(1e-9));
-  CHECK(same["fingertip_mm"].get<double>() == Approx(single["fingertip_mm"].get<double>()).epsilon(1e-9));
+  // The same model twice, as one object or as a second copy (a file loaded twice): refused,
+  // naming both, wherever it stands in the list.
+  CHECK_THROWS_WITH(evaluate_ensemble({&one.model, &one.model}, {"a.hrm", "./a.hrm"}, {test}),
+                    Catch::Contains("./a.hrm is the same model as a.hrm"));
+  const TrainedModel copy = parse_trained_model(serialize_trained_model(one.model), "copy.hrm");
+  CHECK_THROWS_WITH(evaluate_ensemble({&one.model, &two.model, &copy}, {"a.hrm", "b.hrm", "copy.hrm"}, {test}),
+                    Catch::Contains("copy.hrm is the same model as a.hrm"));
   const nlohmann::json pair = evaluate_ensemble({&one.model, &two.model}, {"a", "b"}, {test});
+  CHECK(pair["ensemble_members"] == 2);
   CHECK(pair["rows"] == single["rows"]);
   CHECK(pair["geod_deg"].get<double>() != single["geod_deg"].get<double>());
 

@@ -46,6 +46,21 @@ Eigen::MatrixXd chordal_mean_angles(const HandLayout& layout, const std::vector<
   return out;
 }
 
+namespace {
+bool same_weights(const TrainedModel& a, const TrainedModel& b) {
+  if (a.model->kind() != b.model->kind()) return false;
+  const auto pa = a.model->named_parameters();
+  const auto pb = b.model->named_parameters();
+  if (pa.size() != pb.size()) return false;
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    const Matrix& x = pa[i].second.value();
+    const Matrix& y = pb[i].second.value();
+    if (pa[i].first != pb[i].first || x.rows() != y.rows() || x.cols() != y.cols() || x != y) return false;
+  }
+  return true;
+}
+}  // namespace
+
 nlohmann::json evaluate_ensemble(const std::vector<const TrainedModel*>& models, const std::vector<std::string>& names,
                                  const std::vector<Recording>& recordings, double zscore_threshold) {
   if (models.empty()) throw ConfigError("eval: no model given");
@@ -57,6 +72,18 @@ nlohmann::json evaluate_ensemble(const std::vector<const TrainedModel*>& models,
                         std::to_string(models[k]->context()) + " but " + name(0) + " has " +
                         first.layout.letters() + " and " + std::to_string(first.context()) +
                         "; an ensemble's members must match");
+    }
+  }
+  // A member given twice (the same path, another spelling of it, a link or a copy) would count
+  // twice in the mean and the "ensemble_members" figure: refused by its weights, which two
+  // trained models never share.
+  for (std::size_t k = 1; k < models.size(); ++k) {
+    for (std::size_t j = 0; j < k; ++j) {
+      if (same_weights(*models[j], *models[k])) {
+        throw ConfigError("eval: " + name(k) + " is the same model as " + name(j) +
+                          " (identical weights: the same file, a link or a copy); an ensemble counts each member "
+                          "once: give distinct models");
+      }
     }
   }
   std::size_t dropped = 0;

@@ -97,8 +97,11 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
   }
   if (train_rows.size() < static_cast<std::size_t>(std::max(2, c.batch_size)) || val_rows.empty()) {
     throw ConfigError("finetune: the new data gives " + std::to_string(train_rows.size()) + " training and " +
-                      std::to_string(val_rows.size()) + " validation rows (after the outlier filter); it needs at " +
-                      "least " + std::to_string(std::max(2, c.batch_size)) + " and 1: give more rows");
+                      std::to_string(val_rows.size()) + " validation rows (of " + std::to_string(all.size()) +
+                      " rows, the last " + format_number(o.validation_fraction) +
+                      " of each file for validation; the base model's outlier filter dropped " +
+                      std::to_string(report.dropped_outliers) + "); it needs at least " +
+                      std::to_string(std::max(2, c.batch_size)) + " and 1: give more rows or change --validation");
   }
   const Dataset train = subset(all, train_rows);
   const Dataset val = subset(all, val_rows);

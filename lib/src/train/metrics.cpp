@@ -96,6 +96,9 @@ AngleMetrics angle_metrics(const Eigen::MatrixXd& pred, const Eigen::MatrixXd& t
     throw_shape_error("angle_metrics", "pred", {pred.rows(), pred.cols()}, "truth",
                       {truth.rows(), truth.cols()}, "shapes must match");
   }
+  // Every mean below would be 0 over no rows, a perfect score for nothing; callers say first
+  // what removed the rows (eval, train, finetune), this is the guard behind them.
+  if (pred.rows() == 0) throw ConfigError("angle_metrics: no rows to measure");
   AngleMetrics m;
   m.rows = pred.rows();
   const Index n = pred.rows(), a = pred.cols();

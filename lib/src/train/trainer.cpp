@@ -90,6 +90,8 @@ PreparedData prepare_data(const TrainConfig& c, const std::vector<Recording>& tr
   so.val_fraction = c.selection == Selection::kValidation ? c.validation_fraction : 0.0;
   so.seed = c.split_seed;
   Split split = split_rows(all, rows, so);
+  const std::size_t split_train = split.train.size(), split_val = split.val.size(),
+                    split_test = p.by_file ? static_cast<std::size_t>(test_set.size()) : split.test.size();
   if (c.filter && !published_stats) {
     const ZScoreStats stats = zscore_stats(all, split.train);
     const std::size_t before = split.train.size() + split.val.size();
@@ -109,10 +111,28 @@ PreparedData prepare_data(const TrainConfig& c, const std::vector<Recording>& tr
     }
   }
   p.test = p.by_file ? std::move(test_set) : subset(all, split.test);
-  if (split.train.size() < static_cast<std::size_t>(c.batch_size) || p.test.size() == 0) {
+  // Figures over no rows would read as perfect scores, and a selection on no rows would keep
+  // epoch 1: refused, with what removed the rows.
+  const bool no_val = c.selection == Selection::kValidation && split.val.empty();
+  if (split.train.size() < static_cast<std::size_t>(c.batch_size) || p.test.size() == 0 || no_val) {
+    std::string why = "the training files give " + std::to_string(all.size()) + " rows" +
+                      (p.by_file ? ", the test files " + std::to_string(split_test) : "");
+    if (c.filter && published_stats) why += "; the outlier filter (published statistics) dropped " +
+                                            std::to_string(p.dropped_train) + " before the split";
+    why += "; the split gave " + std::to_string(split_train) + " training, " + std::to_string(split_val) +
+           " validation and " + std::to_string(split_test) + " test rows";
+    if (c.filter && !published_stats) {
+      why += "; the outlier filter (z > " + format_number(c.zscore_threshold) + ") then dropped " +
+             std::to_string(p.dropped_train) + " training/validation and " + std::to_string(p.dropped_test) +
+             " test rows";
+    }
     throw ConfigError("train: after splitting and filtering there are " + std::to_string(split.train.size()) +
-                      " training and " + std::to_string(p.test.size()) +
-                      " test rows; give more data or a smaller batch_size");
+                      " training, " + std::to_string(split.val.size()) + " validation and " +
+                      std::to_string(p.test.size()) + " test rows; it needs at least " +
+                      std::to_string(c.batch_size) + " training (training.batch_size), 1 test" +
+                      (c.selection == Selection::kValidation ? " and 1 validation" : "") + " row (" + why +
+                      "); give more data, a smaller batch_size, larger split fractions or a larger "
+                      "data.zscore_threshold");
   }
   p.train = subset(all, split.train);
   p.val = subset(all, split.val);
@@ -395,10 +415,17 @@ Dataset evaluation_rows(const TrainedModel& model, const std::vector<Recording>&
     }
   }
   Dataset d = make_windows(recordings, model.context());
+  // No rows would give figures of 0 (a perfect score for nothing): refused, saying what removed them.
+  if (d.size() == 0) throw ConfigError("eval: the recordings hold no rows to evaluate");
   dropped = 0;
   if (zscore_threshold > 0) {
     const Indices kept = kept_indices(d, zscore_filter(recordings, zscore_threshold));
     dropped = static_cast<std::size_t>(d.size()) - kept.size();
+    if (kept.empty()) {
+      throw ConfigError("eval: the outlier filter (--filter " + format_number(zscore_threshold) + ") dropped all " +
+                        std::to_string(d.size()) + " rows; nothing is left to evaluate (a larger Z keeps more, 0 "
+                        "turns the filter off)");
+    }
     d = subset(d, kept);
   }
   return d;

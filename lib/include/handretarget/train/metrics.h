@@ -53,6 +53,7 @@ struct AngleMetrics {
 // pred, truth: [N, n_angles] degrees, n_angles a multiple of 3 for the geodesic figures (else
 // they stay empty/0). segment[i] identifies the recording of row i, and rows of
 // one recording are consecutive frames (pass an empty vector when rows are not time-ordered).
+// ConfigError for N = 0: no figure is reported over no rows.
 AngleMetrics angle_metrics(const Eigen::MatrixXd& pred, const Eigen::MatrixXd& truth,
                            const std::vector<int>& segment = {});
 
