@@ -2,6 +2,7 @@
 // export it to ONNX or write a 3D viewer page (view.cpp).
 // Thin: parses flags, calls the library (and server.h for the socket loop). Errors end in one
 // line on stderr and a non-zero exit.
+#include <cstdint>
 #include <cstdio>
 #include <string>
 
@@ -108,6 +109,9 @@ int run_csv(const CsvArgs& a) {
                 rec.timestamps.empty() ? "a 20 Hz clock (no TimeStamp column)" : "the TimeStamp column");
   }
   if (a.filters.mirror) std::printf("; mirrored");
+  if (const std::uint64_t n = predictor.non_finite_outputs(); n > 0) {
+    std::printf("; %llu non-finite replies replaced by the last good one", static_cast<unsigned long long>(n));
+  }
   std::printf("\n");
   return 0;
 }
@@ -273,6 +277,8 @@ void define_export(CLI::App& cmd, ExportArgs& a) {
   cmd.add_flag("--mirror", a.o.mirror,
                "end the graph in the mirroring of serve/csv --mirror: a model of one hand drives the other "
                "(docs/rotations.md)");
+  cmd.add_flag("--allow-incomplete", a.o.allow_incomplete,
+               "export a model whose training did not finish (a MODEL.partial checkpoint, \"complete\": false)");
 }
 
 }  // namespace
@@ -302,8 +308,9 @@ int main(int argc, char** argv) {
   CLI::App* exp = hr::cli::add_command(
       app, "export", "write the whole prediction pipeline as an ONNX model",
       "Input glove [N, T, 4]; outputs angles [N, n_angles] (degrees, what the server replies) and rotations\n"
-      "[N, joints, 4] (unit quaternions, Unity's x, y, z, w). The input policy, network and decoding are in the\n"
-      "graph (docs/onnx.md).");
+      "[N, joints, 4] (unit quaternions, Unity's x, y, z, w). The input policy, network, decoding and the reply\n"
+      "guard (a non-finite reply becomes the open-hand reply) are in the graph (docs/onnx.md). A model whose\n"
+      "training did not finish (\"complete\": false) is refused without --allow-incomplete.");
   define_export(*exp, export_args);
   hr::app::ViewArgs view_args;
   view_args.argv0 = argv[0];

@@ -134,6 +134,26 @@ TEST_CASE("ONNX export: the file command refuses to overwrite the model and writ
     CHECK_THROWS_AS(export_onnx_file((dir / "corrupt.hrm").string(), out), ParseError);
     CHECK_FALSE(fs::exists(out));
   }
+  SECTION("an unfinished checkpoint is refused unless allow_incomplete, as csv and serve refuse it") {
+    TrainedModel m = load_trained_model(model);
+    m.training["complete"] = false;
+    const std::string partial = (dir / "m.hrm.partial").string(), out = (dir / "partial.onnx").string();
+    save_trained_model(partial, m);
+    fs::remove(out);
+    CHECK_THROWS_WITH(export_onnx_file(partial, out),
+                      Catch::Contains(partial + ": the model is an unfinished training run's checkpoint") &&
+                          Catch::Contains("--allow-incomplete"));
+    CHECK_FALSE(fs::exists(out));
+    OnnxExportOptions o;
+    o.allow_incomplete = true;
+    CHECK(export_onnx_file(partial, out, o).bytes == read_file(out));
+  }
+  SECTION("the graph carries the reply guard, its fallback the model's open-hand reply") {
+    const TrainedModel m = load_trained_model(model);
+    const OnnxExport e = export_onnx(m, {"m.hrm", "", 2});
+    CHECK(contains(e.bytes, "reply_guard"));
+    // parity.js (ctest onnx.parity_onnxruntime) runs it on a model whose weights overflow.
+  }
   SECTION("an opset the graph cannot be written in names the operator and writes nothing") {
     const std::string out = (dir / "old.onnx").string();
     fs::remove(out);

@@ -5,7 +5,8 @@
 #       exported (default opset 15); `handretarget-predict csv` on every recording (synthetic, one
 #       with NaN/Inf/out-of-range inputs, and the real ones in SRC/../shared/data/glove when
 #       present); the decoder-only graphs and cases and each model's weight-perturbed export
-#       (TOOL = handretarget_onnx_test_tool); the command's refusals.
+#       (TOOL = handretarget_onnx_test_tool); an FCNN whose weights overflow (the reply guard);
+#       the command's refusals.
 #   onnx_test.sh check WORK      python3-onnx: check_model(full_check) and shape inference
 #   onnx_test.sh parity WORK SRC onnxruntime-node against `handretarget-predict csv`, every row
 # Exit 77 (ctest SKIP_RETURN_CODE) with "SKIPPED: ..." when python3-onnx or the installed
@@ -83,6 +84,14 @@ prepare() {
       "$PREDICT" csv --model "models/$name.hrm" --mirror --in "$in" --out "pred/$name-mirror--$(basename "$in")" >/dev/null
     done
   done
+  # The reply guard: an FCNN whose weights overflow for some inputs, against csv's guard
+  # (parity.js overflowCheck; csv's stdout says how many replies it replaced).
+  "$TOOL" overflow models/fcnn-sincos-c1.hrm overflow.hrm
+  "$PREDICT" export --model overflow.hrm --out models/overflow-fcnn-sincos-c1.onnx >/dev/null
+  for in in inputs/*.csv; do
+    "$PREDICT" csv --model overflow.hrm --in "$in" --out "pred/overflow-fcnn-sincos-c1--$(basename "$in")" \
+      > "pred/overflow-fcnn-sincos-c1--$(basename "$in").log"
+  done
   # Every opset the graph allows, for the checker (the Transformer is the one with ReduceMean).
   for opset in 11 13 17; do
     "$PREDICT" export --model models/transformer-sincos-c4-pca-loss.hrm --opset $opset \
@@ -110,6 +119,8 @@ prepare() {
   ln -f copy.hrm hardlink.hrm
   expect_refusal "is the model file" "" -- "$PREDICT" export --model copy.hrm --out hardlink.hrm
   [ "$(sha256sum copy.hrm)" = "$before" ] || { echo "FAIL: the model file changed"; exit 1; }
+  "$TOOL" unfinished $m unfinished.hrm.partial
+  expect_refusal "unfinished training run's checkpoint" bad.onnx -- "$PREDICT" export --model unfinished.hrm.partial --out bad.onnx
   head -c 300 $m > truncated.hrm
   expect_refusal "truncated.hrm" bad.onnx -- "$PREDICT" export --model truncated.hrm --out bad.onnx
   echo "prepared ${#names[@]} models in $WORK"

@@ -1,4 +1,4 @@
-// Test-side helper of tests/onnx/onnx_test.sh, two commands:
+// Test-side helper of tests/onnx/onnx_test.sh, four commands:
 //
 // decode OUT_DIR
 //   For each target encoding, the decoder alone as ONNX (export_decode_onnx) with chosen encoded
@@ -15,6 +15,15 @@
 //   (~1e-6 relative, measured). parity.js uses the angle change it causes as each row's noise
 //   floor: where a model's outputs make an angle ill-conditioned (a sin/cos pair near (0, 0), a
 //   raw angle with a large scaler scale), float rounding alone moves it by more than 1e-3 deg.
+//
+// overflow MODEL.hrm OUT.hrm
+//   The model (an FCNN) with the first layer's weights from ThumbClosure and IndexClosure into its
+//   first unit set to 3e38: finite, so the loader takes it, but the product overflows to Inf
+//   (then NaN) whenever the two inputs sum to more than about 1.13, while the open hand (all
+//   zeros) stays finite. parity.js checks the export's reply guard on it against csv's.
+//
+// unfinished MODEL.hrm OUT.hrm
+//   The model marked "complete": false, as a killed training run's checkpoint: export refuses it.
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -193,12 +202,35 @@ int perturb(const std::string& model_path, const std::string& out, std::uint64_t
   return 0;
 }
 
+int overflow(const std::string& model_path, const std::string& out) {
+  hr::TrainedModel m = hr::load_trained_model(model_path);
+  for (auto& [name, value] : m.model->named_state()) {
+    if (name != "fc0.weight") continue;
+    (*value)(0, 0) = 3e38f;
+    (*value)(0, 1) = 3e38f;
+    hr::save_trained_model(out, m);
+    return 0;
+  }
+  std::fprintf(stderr, "error: %s has no fc0.weight (not an FCNN)\n", model_path.c_str());
+  return 1;
+}
+
+// The model marked as an unfinished run's checkpoint ("complete": false), as a killed run leaves it.
+int unfinished(const std::string& model_path, const std::string& out) {
+  hr::TrainedModel m = hr::load_trained_model(model_path);
+  m.training["complete"] = false;
+  hr::save_trained_model(out, m);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string cmd = argc > 1 ? argv[1] : "";
   try {
     if (cmd == "decode" && argc == 3) return decode(argv[2]);
+    if (cmd == "overflow" && argc == 4) return overflow(argv[2], argv[3]);
+    if (cmd == "unfinished" && argc == 4) return unfinished(argv[2], argv[3]);
     if (cmd == "perturb" && argc >= 4 && argc <= 6) {
       // perturb MODEL OUT [SEED] [mirror]
       bool mirror = false;
@@ -216,6 +248,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }
-  std::fprintf(stderr, "usage: %s decode OUT_DIR | perturb MODEL.hrm OUT.onnx [SEED] [mirror]\n", argv[0]);
+  std::fprintf(stderr, "usage: %s decode OUT_DIR | perturb MODEL.hrm OUT.onnx [SEED] [mirror] | overflow MODEL.hrm OUT.hrm | unfinished MODEL.hrm OUT.hrm\n", argv[0]);
   return 2;
 }

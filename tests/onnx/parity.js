@@ -166,6 +166,38 @@ function compareAngles(label, layoutJoints, angles, rotations, expected, rowsOf,
   return ok;
 }
 
+// The reply guard (docs/onnx.md): on a model whose weights overflow for some inputs
+// (onnx_test_tool overflow), every output is finite; each row is either csv's row or, where the
+// model's reply is not finite, the graph's reply to the open hand (all-zero windows), and as many
+// rows are replaced as csv reports it replaced (it answers them with its stream's last good reply).
+async function overflowCheck(name, rec, session, context, raw, exp, joints) {
+  const n = raw.length;
+  const out = await run(session, streamWindows(raw, context, false), n, context);
+  const open = (await run(session, new Float32Array(context * 4), 1, context)).angles.data;
+  let finite = true;
+  for (const k of ['angles', 'rotations']) for (const v of out[k].data) finite = finite && Number.isFinite(v);
+  const rowWithin = (a, r, b) => {
+    for (let j = 0; j < joints; ++j) {
+      const o = a.subarray((r * joints + j) * 3, (r * joints + j) * 3 + 3);
+      if (!(quatAngleDeg(eulerToQuat(o[0], o[1], o[2]), eulerToQuat(b[3 * j], b[3 * j + 1], b[3 * j + 2])) <= TOL_DEG)) return false;
+    }
+    return true;
+  };
+  let matched = 0, guarded = 0, neither = -1;
+  for (let r = 0; r < n; ++r) {
+    if (rowWithin(out.angles.data, r, exp[r])) ++matched;
+    else if (rowWithin(out.angles.data, r, Array.from(open))) ++guarded;
+    else if (neither < 0) neither = r;
+  }
+  const log = fs.readFileSync(path.join(work, 'pred', `${name}--${rec}.log`), 'utf8');
+  const m = /(\d+) non-finite replies replaced/.exec(log);
+  const replaced = m ? Number(m[1]) : 0;
+  const pass = finite && neither < 0 && guarded === replaced && guarded > 0 && matched > 0;
+  console.log(`${pass ? 'ok  ' : 'FAIL'} ${name} ${rec}: all outputs finite: ${finite}; ${matched} rows as csv, ` +
+    `${guarded} replaced by the open-hand reply (csv replaced ${replaced})` + (neither < 0 ? '' : `; row ${neither} is neither`));
+  return pass;
+}
+
 async function modelChecks(results) {
   let ok = true;
   const modelFiles = fs.readdirSync(path.join(work, 'models')).filter((f) => f.endsWith('.onnx') && !f.startsWith('opset')).sort();
@@ -195,6 +227,11 @@ async function modelChecks(results) {
       for (const p of perturbed) noise.push((await run(p, windows, n, context)).angles.data);
       const label = `${name} ${rec}`;
       const isNonfinite = rec === 'nonfinite.csv';
+      if (name.startsWith('overflow-')) {
+        // nonfinite.csv: at T = 1 the graph's input policy is not the stream's (docs/onnx.md).
+        if (!isNonfinite) ok = (await overflowCheck(name, rec, session, context, raw, exp, joints)) && ok;
+        continue;
+      }
       if (!isNonfinite) {
         ok = compareAngles(label, joints, out.angles.data, out.rotations.data, exp, (r) => r,
           results[name] = results[name] || [], noise) && ok;

@@ -1,5 +1,7 @@
 #include "handretarget/export/onnx_export.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <system_error>
 #include <vector>
@@ -7,6 +9,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/data/rotation.h"
 #include "handretarget/io/atomic_file.h"
+#include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/sha256.h"
 
 namespace handretarget {
@@ -56,10 +59,43 @@ void check_exportable(const TrainedModel& m) {
   }
 }
 
-// Model outputs -> "angles" and "rotations" outputs of g (the part export_decode_onnx shares).
-void add_decoding(OnnxGraph& g, const TrainedModel& m, OnnxValue scaled, bool mirror) {
+// The reply guard of serve/predictor.h, which csv and serve apply: a model whose weights
+// overflow for some inputs gives NaN or Inf there, and a runtime must never be handed those.
+// Each row [N, n_angles] with any non-finite angle becomes `fallback` (the model's reply to the
+// open hand, or zeros if that is not finite either: Predictor::neutral_pose). A graph has no
+// stream, so it cannot answer with the stream's last good reply as the server does; the
+// replacement is the one a stream gives before its first good reply.
+OnnxValue lower_reply_guard(const OnnxValue& angles, const std::vector<float>& fallback) {
+  OnnxGraph& g = angles.graph();
+  OnnxGraph::Scope scope(g, "reply_guard");
+  const auto n = static_cast<std::int64_t>(fallback.size());
+  // Non-finite angles per row, as a product with ones: MatMul exists in every opset.
+  const OnnxValue bad = (angles.unary("IsNaN") || angles.unary("IsInf")).to_float();
+  const OnnxValue count = bad.matmul(g.add_floats("ones", {n, 1}, std::vector<float>(fallback.size(), 1.0f)));
+  return (count > 0.0f).select(g.add_floats("fallback", {1, n}, fallback), angles);
+}
+
+// What the guard replaces a non-finite reply with (see lower_reply_guard).
+std::vector<float> neutral_pose(const TrainedModel& m) {
+  const Eigen::MatrixXd zero = Eigen::MatrixXd::Zero(1, kGloveInputs * m.context());
+  const Eigen::MatrixXd a = m.predict_angles(zero);
+  std::vector<float> out(static_cast<std::size_t>(a.cols()), 0.0f);
+  bool finite = true;
+  for (Eigen::Index c = 0; c < a.cols(); ++c) {
+    out[static_cast<std::size_t>(c)] = static_cast<float>(a(0, c));
+    finite = finite && std::isfinite(out[static_cast<std::size_t>(c)]);
+  }
+  if (!finite) std::fill(out.begin(), out.end(), 0.0f);
+  return out;
+}
+
+// Model outputs -> "angles" and "rotations" outputs of g (the part export_decode_onnx shares);
+// with a fallback, the angles pass the reply guard first.
+void add_decoding(OnnxGraph& g, const TrainedModel& m, OnnxValue scaled, bool mirror,
+                  const std::vector<float>* fallback = nullptr) {
   const int n_angles = m.layout.n_angles(), joints = m.layout.n_joints();
   OnnxValue angles = m.encoding->lower_decode_onnx(m.scaler.lower_inverse_onnx(scaled));
+  if (fallback) angles = lower_reply_guard(angles, *fallback);
   if (mirror) {
     // mirror_angles_deg: y and z negated, -180 written as 180 (the canonical range).
     OnnxGraph::Scope s(g, "mirror");
@@ -114,7 +150,8 @@ OnnxExport export_onnx(const TrainedModel& m, const OnnxModelSource& source, con
     y = m.model->lower_onnx(x);
   }
   if (m.outputs_are_components()) y = m.pca->lower_inverse_onnx(y);
-  add_decoding(g, m, y, options.mirror);
+  const std::vector<float> fallback = neutral_pose(m);
+  add_decoding(g, m, y, options.mirror, &fallback);
 
   const OnnxMetadata meta = {
       {"layout", m.layout.letters()},
@@ -152,6 +189,8 @@ OnnxExport export_onnx_file(const std::string& model_path, const std::string& ou
   }
   const std::string bytes = read_file(model_path);
   const TrainedModel m = parse_trained_model(bytes, model_path);
+  // As csv and serve: an unfinished run's checkpoint is exported only when asked for.
+  if (!options.allow_incomplete) require_complete_model(m, model_path, "pass --allow-incomplete");
   // The format version is bytes 8..11 (io/model_file.h); the parser has checked it.
   std::uint32_t version = 0;
   for (int b = 0; b < 4; ++b) {

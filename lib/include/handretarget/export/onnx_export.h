@@ -10,6 +10,9 @@
 //                      previous frame of the window (after this rule), 0 in the oldest frame
 //   network            Model::lower_onnx; then the inverse PCA (synergy pca-output), the inverse
 //                      target scaler and the encoding's decoder (TargetEncoding::lower_decode_onnx)
+//   reply guard        a row with any non-finite angle (weights that overflow for some inputs)
+//                      becomes the model's reply to the open hand, or zeros if that is not finite
+//                      (serve/predictor.h's guard; a graph has no stream, so not the last good reply)
 //   output "angles"    float32 [N, n_angles], degrees in (-180, 180], layout order: the server's reply
 //   output "rotations" float32 [N, joints, 4], unit quaternions (x, y, z, w) in Unity's order, each
 //                      joint's rotation relative to the palm, from the angles above
@@ -36,6 +39,9 @@ struct OnnxExportOptions {
   // Mirror every joint for the other hand, as `--mirror` in serve/csv (docs/rotations.md): the
   // angles (x, y, z) -> (x, -y, -z) in the canonical range, the rotations (x, -y, -z, w).
   bool mirror = false;
+  // export_onnx_file: export an unfinished training run's checkpoint ("complete": false), as
+  // `--allow-incomplete` in serve/csv; refused otherwise.
+  bool allow_incomplete = false;
 };
 
 // Where the model came from, for the metadata.
@@ -63,6 +69,7 @@ OnnxExport export_onnx(const TrainedModel& model, const OnnxModelSource& source,
 OnnxExport export_decode_onnx(const TrainedModel& model, const OnnxExportOptions& options = {});
 
 // Reads model_path (the loader's checks: a truncated or corrupt file is a ParseError naming it),
+// refuses an unfinished checkpoint unless options.allow_incomplete (ConfigError naming the file),
 // exports, and writes out_path atomically (io/atomic_file.h). Refuses, before reading anything,
 // an out_path that is the model file itself (std::filesystem::equivalent: the same file through
 // another name, link or relative path). Nothing is written on any error.
