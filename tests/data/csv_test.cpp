@@ -265,6 +265,27 @@ TEST_CASE("csv: TimeStamp must not go backwards", "[data][csv][errors]") {
   CHECK_THAT(msg, Contains("backwards") && Contains("line 3"));
 }
 
+TEST_CASE("csv: TimeStamp is finite, and consecutive stamps are equal or at least kMinTimeStepS apart",
+          "[data][csv][errors]") {
+  const std::string h = header_for("T", true, true) + "\n";
+  const auto two = [&](const std::string& a, const std::string& b) {
+    return h + a + "," + row_for(9, 0) + "\n" + b + "," + row_for(9, 0) + "\n";
+  };
+  CHECK(parse_text(two("1", "1.000001")).timestamps.size() == 2);  // exactly the smallest step
+  CHECK(parse_text(two("1e300", "1e300")).timestamps.size() == 2);
+  for (const char* step : {"1e-310", "5e-324", "1e-7", "9.99e-7"}) {
+    INFO(step);
+    const std::string msg = parse_error(two("0", step));
+    check_where(msg, 3, "TimeStamp");
+    CHECK_THAT(msg, Contains("a step of") && Contains("line 2") && Contains("at least 1e-06 s apart"));
+  }
+  for (const char* bad : {"nan", "inf", "-inf"}) {
+    INFO(bad);
+    const std::string msg = parse_error(two("0", bad));
+    check_where(msg, 3, "TimeStamp");
+  }
+}
+
 TEST_CASE("csv: angles outside (-180, 180) are wrapped, and the loader says so", "[data][csv]") {
   Recording rec = parse_text(with_cell(0, 0, "350"));
   CHECK(rec.angles(0, 0) == Approx(-10.0));

@@ -67,3 +67,35 @@ TEST_CASE("glove inputs: CR-only line endings and long cells give short one-line
     CHECK_THAT(e.what(), Catch::EndsWith("got \"1\\r\\x01\""));
   }
 }
+
+TEST_CASE("glove inputs: TimeStamp follows the recording rules, naming file, line and column", "[serve][csv]") {
+  const std::string h = "TimeStamp,ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n";
+  const auto two = [&](const std::string& a, const std::string& b) {
+    return h + a + ",0,0,0,0\n" + b + ",0,0,0,0\n";
+  };
+  CHECK(parse(two("0.05", "0.05")).timestamps == std::vector<double>{0.05, 0.05});  // a repeat is fine
+  CHECK(parse(two("0.05", "0.050001")).rows() == 2);
+  // Inputs may be NaN (the input policy replaces them); a time stamp may not.
+  CHECK(std::isnan(parse(h + "0,nan,0,0,0\n").inputs(0, 0)));
+  const struct {
+    const char* a;
+    const char* b;
+    int line;
+    const char* what;
+  } cases[] = {
+      {"nan", "0", 2, "expected a finite number of seconds"}, {"0", "nan", 3, "finite"},
+      {"0", "inf", 3, "finite"},                                 {"0", "1e-310", 3, "a step of 1e-310 s"},
+      {"1", "1.0000000001", 3, "a step of"},                     {"0.1", "0.05", 3, "time goes backwards"},
+  };
+  for (const auto& c : cases) {
+    INFO(c.a << " then " << c.b);
+    try {
+      parse(two(c.a, c.b));
+      FAIL("accepted");
+    } catch (const ParseError& e) {
+      const std::string what = e.what();
+      CHECK_THAT(what, Catch::StartsWith("g.csv:" + std::to_string(c.line) + ": column 'TimeStamp': "));
+      CHECK_THAT(what, Catch::Contains(c.what));
+    }
+  }
+}

@@ -112,6 +112,27 @@ TEST_CASE("One Euro: a repeated time counts as the last interval; reset passes t
   CHECK(e[0] == -20.0f);
 }
 
+TEST_CASE("One Euro: a step under kMinTimeStepS counts as a repeat, so the reply stays finite", "[serve][smooth]") {
+  // rx / dt overflowed for a step of 1e-310 s (subnormal) and the reply became NaN.
+  const OneEuroOptions o{1.0, 0.3, 1.0};
+  for (const double step : {1e-310, 5e-324, 1e-12, kMinTimeStepS / 2}) {
+    INFO(step);
+    OneEuroPoseFilter a(1, o), b(1, o);
+    const float xs[4] = {0.0f, 30.0f, 60.0f, 60.0f};
+    // The second frame follows the first by `step`: taken as the default 1/20 s interval.
+    const double ta[4] = {0.0, step, 0.05 + step, 0.10 + step};
+    const double tb[4] = {0.0, 0.05, 0.10, 0.15};
+    for (int n = 0; n < 4; ++n) {
+      float ea[3] = {xs[n], 10.0f, -5.0f}, eb[3] = {xs[n], 10.0f, -5.0f};
+      a.apply(ea, ta[n]);
+      b.apply(eb, tb[n]);
+      for (int k = 0; k < 3; ++k) CHECK(std::isfinite(ea[k]));
+      if (n <= 1) CHECK(ea[0] == eb[0]);
+      CHECK(ea[0] == Approx(eb[0]).margin(1e-3));
+    }
+  }
+}
+
 TEST_CASE("Smoothing options are range-checked with the option named", "[serve][smooth]") {
   CHECK(parse_one_euro("1,0.3", "--smooth").min_cutoff_hz == 1.0);
   CHECK(parse_one_euro("1,0.3", "--smooth").beta == 0.3);

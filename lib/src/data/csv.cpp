@@ -80,6 +80,25 @@ std::string number_text(double v) {
   return std::string(buf, r.ptr);
 }
 
+}  // namespace
+
+std::string time_stamp_problem(double t, bool first, double prev, long previous_line) {
+  if (!std::isfinite(t)) return "column 'TimeStamp': expected a finite number of seconds, got " + number_text(t);
+  if (first) return "";
+  if (t < prev) {
+    return "column 'TimeStamp': time goes backwards: " + number_text(t) + " after " + number_text(prev) +
+           " at line " + std::to_string(previous_line) + "; TimeStamp must not decrease";
+  }
+  if (t > prev && t - prev < kMinTimeStepS) {
+    return "column 'TimeStamp': a step of " + number_text(t - prev) + " s after " + number_text(prev) +
+           " at line " + std::to_string(previous_line) + "; consecutive stamps must be equal or at least " +
+           number_text(kMinTimeStepS) + " s apart";
+  }
+  return "";
+}
+
+namespace {
+
 // 5-finger angle index of "Joint2Iy", or -1.
 int joint_column_index(std::string_view name) {
   if (name.size() != 8 || name.substr(0, 5) != "Joint") return -1;
@@ -304,10 +323,11 @@ std::string parse_row(const std::string& name, long line, std::string_view text,
         break;
     }
   }
-  if (h.has_time && !rows.timestamps.empty() && time < rows.timestamps.back()) {
-    return where(name, line) + "column 'TimeStamp': time goes backwards: " + number_text(time) +
-           " after " + number_text(rows.timestamps.back()) + " at line " +
-           std::to_string(rows.lines.back()) + "; TimeStamp must not decrease";
+  if (h.has_time) {
+    const bool first = rows.timestamps.empty();
+    const std::string bad = time_stamp_problem(time, first, first ? 0.0 : rows.timestamps.back(),
+                                               first ? 0 : rows.lines.back());
+    if (!bad.empty()) return where(name, line) + bad;
   }
 
   const int n_angles = h.layout.n_angles();

@@ -6,6 +6,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/quote.h"
+#include "handretarget/data/csv.h"
 #include "handretarget/data/hand_layout.h"
 #include "handretarget/io/atomic_file.h"
 
@@ -112,7 +113,14 @@ GloveInputs parse_glove_inputs(const std::string& name, const char* begin, const
       const auto c = static_cast<std::size_t>(input_col[static_cast<std::size_t>(i)]);
       r[static_cast<std::size_t>(i)] = parse_number(cells[c], name, line, kInputColumns[static_cast<std::size_t>(i)]);
     }
-    if (time_col >= 0) out.timestamps.push_back(parse_number(cells[static_cast<std::size_t>(time_col)], name, line, "TimeStamp"));
+    if (time_col >= 0) {
+      const double t = parse_number(cells[static_cast<std::size_t>(time_col)], name, line, "TimeStamp");
+      const bool first = out.timestamps.empty();
+      const std::string bad = time_stamp_problem(t, first, first ? 0.0 : out.timestamps.back(),
+                                                 first ? 0 : out.lines.back());
+      if (!bad.empty()) throw ParseError(where(name, line) + bad);
+      out.timestamps.push_back(t);
+    }
     rows.push_back(r);
     out.lines.push_back(line);
   }

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/quote.h"
 
 namespace handretarget {
 
@@ -74,7 +75,7 @@ OneEuroOptions parse_one_euro(const std::string& text, const std::string& what) 
   const char* p = text.data();
   const char* end = text.data() + text.size();
   const auto bad = [&] {
-    return ConfigError(what + ": '" + text + "' is not MIN_CUTOFF,BETA[,D_CUTOFF] (numbers, e.g. 1,0.3); " +
+    return ConfigError(what + ": " + quote_excerpt(text) + " is not MIN_CUTOFF,BETA[,D_CUTOFF] (numbers, e.g. 1,0.3); " +
                        ranges_text());
   };
   while (true) {
@@ -111,7 +112,8 @@ void OneEuroPoseFilter::apply(float* angles, double time_s) {
     return;  // the first frame passes through: there is nothing to smooth it with
   }
   double dt = time_s - last_time_;
-  if (dt > 0.0 && std::isfinite(dt)) {
+  // A step under kMinTimeStepS (data/csv.h) counts as a repeat: rx / dt would overflow.
+  if (dt >= kMinTimeStepS && std::isfinite(dt)) {
     last_dt_ = dt;
   } else {
     dt = last_dt_;

@@ -18,6 +18,15 @@
 
 namespace handretarget {
 
+// TimeStamp rules, for every reader of glove CSV files (this one and serve/glove_inputs.h): a
+// finite number of seconds, never decreasing; a step between consecutive rows is 0 (a repeated
+// stamp) or at least kMinTimeStepS. A smaller step is no real frame interval (the glove logs
+// at 20 Hz) and would overflow a rate such as angle / dt (the smoothing filter's speed).
+inline constexpr double kMinTimeStepS = 1e-6;
+// "" or what is wrong with stamp t after the previous row's prev (at previous_line; pass
+// first = true for the first row), as "column 'TimeStamp': ..." for a "file:line: " prefix.
+std::string time_stamp_problem(double t, bool first, double prev, long previous_line);
+
 struct CsvOptions {
   // Inputs in [-tol, 1 + tol] are accepted and clamped to [0, 1]; beyond that is an error.
   double input_tolerance = 1e-3;

@@ -4,7 +4,8 @@
 // ThumbAbduction, maps columns by their trimmed header names and ignores every other column.
 //
 // Cells must parse as numbers ('.' decimal point; "nan"/"inf" are read as such so the caller's
-// input policy can deal with them). Throws IoError if the file cannot be read and ParseError
+// input policy can deal with them), except TimeStamp, which follows data/csv.h's rules (finite,
+// never decreasing, steps 0 or at least kMinTimeStepS). Throws IoError if the file cannot be read and ParseError
 // "file:line: column 'Name': what" for a missing column, a ragged row or a bad cell.
 #pragma once
 

@@ -12,14 +12,16 @@
 //   q_hat  = slerp(q_prev_hat, q, a(dt, fc))
 // with a(dt, fc) = 1 / (1 + tau / dt), tau = 1 / (2 pi fc): the paper's smoothing factor. The
 // first frame (and the first after reset()) passes through unchanged. A frame whose time is not
-// after the previous one's (two requests in one socket read, a repeated timestamp) is taken to
-// follow it by the last positive interval seen, 1/20 s (the glove logger's rate) before any.
+// at least kMinTimeStepS (data/csv.h) after the previous one's (two requests in one socket read,
+// a repeated timestamp) is taken to follow it by the last such interval seen, 1/20 s (the glove
+// logger's rate) before any.
 // docs/prediction.md has the measured effect on the real recordings and the recommended setting.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "handretarget/data/csv.h"
 #include "handretarget/data/rotation.h"
 
 namespace handretarget {
