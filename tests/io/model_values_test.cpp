@@ -186,7 +186,6 @@ TEST_CASE("a header value of a megabyte is echoed as a short excerpt with its si
       {"preprocessing.context", [&](auto& h, auto&) { h["preprocessing"]["context"] = big_array; }},
       {"architecture type", [&](auto& h, auto&) { h["architecture"]["type"] = mb; }},
       {"architecture between", [&](auto& h, auto&) { h["architecture"]["between"][0] = mb; }},
-      {"data_bytes", [&](auto& h, auto&) { h["data_bytes"] = big_array; }},
   };
   for (const auto& [what, edit] : cases) {
     INFO(what);

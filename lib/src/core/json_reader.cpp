@@ -184,7 +184,8 @@ std::string Range::str() const {
 JsonReader::JsonReader(const nlohmann::json& object, std::string path)
     : object_(object), path_(std::move(path)) {
   if (!object_.is_object()) {
-    throw ConfigError(path_ + ": expected a JSON object, got " + json_excerpt(object_));
+    throw ConfigError(path_ + ": expected a JSON object, got " +
+                      quote_excerpt(object_.dump(-1, ' ', true, nlohmann::json::error_handler_t::replace), '`'));
   }
 }
 

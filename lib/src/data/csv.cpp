@@ -89,7 +89,9 @@ std::string time_stamp_problem(double t, bool first, double prev, long previous_
     return "column 'TimeStamp': time goes backwards: " + number_text(t) + " after " + number_text(prev) +
            " at line " + std::to_string(previous_line) + "; TimeStamp must not decrease";
   }
-  if (t > prev && t - prev < kMinTimeStepS) {
+  // Less a millionth of the limit: decimal stamps 1 us apart (1 and 1.000001) differ by
+  // 9.99999999917e-07 in double, and count as 1 us.
+  if (t > prev && t - prev < kMinTimeStepS * (1.0 - 1e-6)) {
     return "column 'TimeStamp': a step of " + number_text(t - prev) + " s after " + number_text(prev) +
            " at line " + std::to_string(previous_line) + "; consecutive stamps must be equal or at least " +
            number_text(kMinTimeStepS) + " s apart";

@@ -112,8 +112,9 @@ void OneEuroPoseFilter::apply(float* angles, double time_s) {
     return;  // the first frame passes through: there is nothing to smooth it with
   }
   double dt = time_s - last_time_;
-  // A step under kMinTimeStepS (data/csv.h) counts as a repeat: rx / dt would overflow.
-  if (dt >= kMinTimeStepS && std::isfinite(dt)) {
+  // A step under kMinTimeStepS (data/csv.h; less a millionth of it for decimal stamps, as the
+  // readers allow) counts as a repeat: rx / dt would overflow.
+  if (dt >= kMinTimeStepS * (1.0 - 1e-6) && std::isfinite(dt)) {
     last_dt_ = dt;
   } else {
     dt = last_dt_;
