@@ -291,8 +291,13 @@ int run_train(const TrainArgs& a) {
   }
   long rows = 0;
   for (const auto& r : train) rows += r.rows();
+  // model.type as given: make_model checks it later, so it may be anything here, of any size.
+  const auto type = config.model.find("type");
+  const std::string kind = type == config.model.end()                                   ? "fcnn"
+                           : type->is_string() && type->get_ref<const std::string&>().size() <= 40 ? type->get<std::string>()
+                                                                                    : hr::json_excerpt(*type, 40);
   std::printf("training %s on %zu file(s), %ld rows, fingers %s, context %d, %d epochs%s; %d thread(s), cpu %s\n",
-              config.model.value("type", "fcnn").c_str(), train.size(), rows,
+              kind.c_str(), train.size(), rows,
               train.front().layout.letters().c_str(), config.context, config.epochs,
               test.empty() ? "" : ", by-file test set", config.threads, hr::cpu::describe().c_str());
   const bool quiet = a.quiet;

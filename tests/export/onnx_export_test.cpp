@@ -146,7 +146,8 @@ TEST_CASE("ONNX export: the file command refuses to overwrite the model and writ
     CHECK_FALSE(fs::exists(out));
     OnnxExportOptions o;
     o.allow_incomplete = true;
-    CHECK(export_onnx_file(partial, out, o).bytes == read_file(out));
+    const OnnxExport e = export_onnx_file(partial, out, o);
+    CHECK(e.bytes == read_file(out));
   }
   SECTION("the graph carries the reply guard, its fallback the model's open-hand reply") {
     const TrainedModel m = load_trained_model(model);
