@@ -281,14 +281,7 @@ int run_train(const TrainArgs& a) {
   std::string cfg_name = "defaults";
   if (!a.config.empty()) {
     cfg_name = a.config;
-    const std::string text = hr::read_file(cfg_name, hr::kConfigReadLimit);
-    try {
-      cfg_json = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw hr::ConfigError(cfg_name + ": not valid JSON (at byte " + std::to_string(e.byte) + ")");
-    } catch (const nlohmann::json::exception& e) {  // e.g. a number too large for a double
-      throw hr::ConfigError(cfg_name + ": not usable JSON: " + e.what());
-    }
+    cfg_json = hr::parse_json(hr::read_file(cfg_name, hr::kConfigReadLimit), cfg_name);
     if (!cfg_json.is_object()) throw hr::ConfigError(cfg_name + ": expected a JSON object");
   }
   // Flags override the config's values.
@@ -306,8 +299,13 @@ int run_train(const TrainArgs& a) {
   }
   long rows = 0;
   for (const auto& r : train) rows += r.rows();
+  // model.type as given: make_model checks it later, so it may be anything here, of any size.
+  const auto type = config.model.find("type");
+  const std::string kind = type == config.model.end()                                   ? "fcnn"
+                           : type->is_string() && type->get_ref<const std::string&>().size() <= 40 ? type->get<std::string>()
+                                                                                    : hr::json_excerpt(*type, 40);
   std::printf("training %s on %zu file(s), %ld rows, fingers %s, context %d, %d epochs%s; %d thread(s), cpu %s\n",
-              config.model.value("type", "fcnn").c_str(), train.size(), rows,
+              kind.c_str(), train.size(), rows,
               train.front().layout.letters().c_str(), config.context, config.epochs,
               test.empty() ? "" : ", by-file test set", config.threads, hr::cpu::describe().c_str());
   const bool quiet = a.quiet;

@@ -36,6 +36,7 @@ PreparedRows prepare_rows(const std::vector<Recording>& recordings, const std::v
   PreparedRows p;
   const Dataset all = make_windows(recordings, plan.context);
   std::vector<long> rows = all_rows(all);
+  p.windows = all.size();
   long dropped_before_split = 0;
   if (per_recording) {
     const FilterReport report = zscore_filter(recordings, f.threshold);
@@ -50,6 +51,10 @@ PreparedRows prepare_rows(const std::vector<Recording>& recordings, const std::v
   p.dropped_train = dropped_before_split;
   Dataset test_set = by_file ? make_windows(test_recordings, plan.context) : Dataset{};
   Split split = split_rows(all, rows, *plan.split);
+  p.test_windows = test_set.size();
+  p.split_train = static_cast<long>(split.train.size());
+  p.split_val = static_cast<long>(split.val.size());
+  p.split_test = by_file ? p.test_windows : static_cast<long>(split.test.size());
   if (training_rows) {
     const ZScoreStats stats = zscore_stats(all, split.train);
     const std::size_t before = split.train.size() + split.val.size();

@@ -6,6 +6,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/ops/matmul.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/models/io_json.h"
 
 namespace handretarget {
@@ -49,7 +50,7 @@ FcnnOptions FcnnOptions::from_json(const nlohmann::json& j, const std::string& p
   for (const auto& name : names_read) {
     const auto* it = std::find_if(std::begin(kFcnnBetweenNames), std::end(kFcnnBetweenNames),
                                   [&](const auto& n) { return name == n.name; });
-    if (it == std::end(kFcnnBetweenNames)) r.fail("between", "'" + name + "' is not one of " + between_names());
+    if (it == std::end(kFcnnBetweenNames)) r.fail("between", quote_excerpt(name) + " is not one of " + between_names());
     o.between.push_back(it->value);
   }
   return o;

@@ -5,6 +5,7 @@
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
+#include "handretarget/core/quote.h"
 #include "handretarget/models/fcnn.h"
 #include "handretarget/models/io_json.h"
 #include "handretarget/models/transformer.h"
@@ -117,7 +118,7 @@ std::unique_ptr<Model> make_model(const nlohmann::json& options, const ModelIo& 
   for (const ModelEntry& e : kModels) {
     if (type == e.type) return e.make(options, io, seed);
   }
-  throw ConfigError("model.type: '" + type + "' is not one of " + known_types());
+  throw ConfigError("model.type: " + quote_excerpt(type) + " is not one of " + known_types());
 }
 
 std::unique_ptr<Model> model_from_architecture(const nlohmann::json& architecture) {

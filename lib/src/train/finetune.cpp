@@ -83,8 +83,11 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
   report.dropped_outliers = rows.dropped_train + rows.dropped_test;
   if (rows.train.size() < std::max(2, c.batch_size) || rows.test.size() == 0) {
     throw ConfigError("finetune: the new data gives " + std::to_string(rows.train.size()) + " training and " +
-                      std::to_string(rows.test.size()) + " validation rows (after the outlier filter); it needs at " +
-                      "least " + std::to_string(std::max(2, c.batch_size)) + " and 1: give more rows");
+                      std::to_string(rows.test.size()) + " validation rows (of " + std::to_string(rows.windows) +
+                      " rows, the last " + format_number(o.validation_fraction) +
+                      " of each file for validation; the base model's outlier filter dropped " +
+                      std::to_string(report.dropped_outliers) + "); it needs at least " +
+                      std::to_string(std::max(2, c.batch_size)) + " and 1: give more rows or change --validation");
   }
   const Dataset train = std::move(rows.train);
   const Dataset val = std::move(rows.test);

@@ -75,10 +75,29 @@ PreparedData prepare_data(const TrainConfig& c, const std::vector<Recording>& tr
   }
   p.by_file = !test.empty();
   PreparedRows rows = prepare_rows(train, test, training_plan(c, p.by_file));
-  if (rows.train.size() < c.batch_size || rows.test.size() == 0) {
+  // Figures over no rows would read as perfect scores, and a selection on no rows would keep
+  // epoch 1: refused, with what removed the rows.
+  const bool published_stats = c.statistics == Statistics::kAll;
+  const bool no_val = c.selection == Selection::kValidation && rows.val.size() == 0;
+  if (rows.train.size() < c.batch_size || rows.test.size() == 0 || no_val) {
+    std::string why = "the training files give " + std::to_string(rows.windows) + " rows" +
+                      (p.by_file ? ", the test files " + std::to_string(rows.test_windows) : "");
+    if (c.filter && published_stats) why += "; the outlier filter (published statistics) dropped " +
+                                            std::to_string(rows.dropped_train) + " before the split";
+    why += "; the split gave " + std::to_string(rows.split_train) + " training, " + std::to_string(rows.split_val) +
+           " validation and " + std::to_string(rows.split_test) + " test rows";
+    if (c.filter && !published_stats) {
+      why += "; the outlier filter (z > " + format_number(c.zscore_threshold) + ") then dropped " +
+             std::to_string(rows.dropped_train) + " training/validation and " + std::to_string(rows.dropped_test) +
+             " test rows";
+    }
     throw ConfigError("train: after splitting and filtering there are " + std::to_string(rows.train.size()) +
-                      " training and " + std::to_string(rows.test.size()) +
-                      " test rows; give more data or a smaller batch_size");
+                      " training, " + std::to_string(rows.val.size()) + " validation and " +
+                      std::to_string(rows.test.size()) + " test rows; it needs at least " +
+                      std::to_string(c.batch_size) + " training (training.batch_size), 1 test" +
+                      (c.selection == Selection::kValidation ? " and 1 validation" : "") + " row (" + why +
+                      "); give more data, a smaller batch_size, larger split fractions or a larger "
+                      "data.zscore_threshold");
   }
   p.train = std::move(rows.train);
   p.val = std::move(rows.val);
@@ -379,6 +398,13 @@ Dataset evaluation_rows(const TrainedModel& model, const std::vector<Recording>&
   plan.filter = {.enabled = zscore_threshold > 0, .threshold = zscore_threshold,
                  .statistics = FilterStatistics::kPerRecording};
   PreparedRows rows = prepare_rows(recordings, {}, plan);
+  // No rows would give figures of 0 (a perfect score for nothing): refused, saying what removed them.
+  if (rows.windows == 0) throw ConfigError("eval: the recordings hold no rows to evaluate");
+  if (rows.test.size() == 0) {
+    throw ConfigError("eval: the outlier filter (--filter " + format_number(zscore_threshold) + ") dropped all " +
+                      std::to_string(rows.windows) + " rows; nothing is left to evaluate (a larger Z keeps more, 0 "
+                      "turns the filter off)");
+  }
   dropped = static_cast<std::size_t>(rows.dropped_test);
   return std::move(rows.test);
 }

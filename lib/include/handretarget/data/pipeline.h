@@ -47,6 +47,10 @@ struct PreparedRows {
   Dataset train, val, test;  // in split_rows' order (test recordings' rows in file order)
   long dropped_train = 0;    // rows the filter dropped from the training and validation parts
   long dropped_test = 0;     // rows the filter dropped from the test part
+  // What each step left, for messages that say which step removed the rows: the windows of the
+  // recordings and of the test recordings, and the split's parts before a kTrainingRows filter.
+  long windows = 0, test_windows = 0;
+  long split_train = 0, split_val = 0, split_test = 0;
 };
 
 // recordings: the rows to split (or, without a split, to evaluate); test_recordings: a by-file
