@@ -7,10 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 version=$(sed -n 's/^project(handretarget VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
 name="handretarget-$version-windows-x64"
-launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+source scripts/ccache.sh
 cmake -S . -B build-windows -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/mingw-w64-x86_64.cmake -DCMAKE_BUILD_TYPE=Release \
-  -DHANDRETARGET_BUILD_BENCH=OFF "${launcher[@]}" >/dev/null
+  -DHANDRETARGET_BUILD_BENCH=OFF "${ccache_flags[@]}" >/dev/null
 cmake --build build-windows -j"$(nproc)" --target handretarget-train handretarget-predict
 
 stage="dist/$name"
