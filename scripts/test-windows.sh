@@ -48,14 +48,13 @@ trap 'wineserver -k >/dev/null 2>&1 || true' EXIT
 # end-of-file for ever (seen here: the build hung 8 minutes). Start them now, on /dev/null.
 wine cmd /c exit </dev/null >/dev/null 2>&1
 
-launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+source scripts/ccache.sh
 cmake -S . -B build-windows -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/mingw-w64-x86_64.cmake -DCMAKE_BUILD_TYPE=Release \
-  -DHANDRETARGET_BUILD_BENCH=OFF -DHANDRETARGET_LINUX_BUILD_DIR="$PWD/build" "${launcher[@]}" >/dev/null
+  -DHANDRETARGET_BUILD_BENCH=OFF -DHANDRETARGET_PCH=ON -DHANDRETARGET_LINUX_BUILD_DIR="$PWD/build" "${ccache_flags[@]}" >/dev/null
 cmake --build build-windows -j"$(nproc)"
 # The Linux apps for the cross-platform check (CI's first stage has built them already).
 if [ ! -x build/apps/train/handretarget-train ] || [ ! -x build/apps/predict/handretarget-predict ]; then
-  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DHANDRETARGET_BUILD_BENCH=OFF "${launcher[@]}" >/dev/null
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DHANDRETARGET_BUILD_BENCH=OFF "${ccache_flags[@]}" >/dev/null
 fi
 cmake --build build -j"$(nproc)" --target handretarget-train handretarget-predict
 echo "test-windows: built in $(( $(date +%s) - start )) s"

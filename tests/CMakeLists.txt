@@ -21,6 +21,11 @@ foreach(layer ${HANDRETARGET_LAYERS} fuzz)
 endforeach()
 target_link_libraries(handretarget_tests PRIVATE handretarget::handretarget Catch2::Catch2WithMain
                       handretarget_warnings handretarget_tuning)
+# Parsing these three headers is most of the compile time of a test file (about 5 of its 6 CPU
+# seconds, gcc -O3 or clang with the sanitizers); precompiled, they are parsed once per build.
+if(HANDRETARGET_PCH)
+  target_precompile_headers(handretarget_tests PRIVATE <catch2/catch.hpp> <Eigen/Dense> <nlohmann/json.hpp>)
+endif()
 # Running the apps as child processes (server tests, interrupted training): one file per system.
 if(WIN32)
   target_sources(handretarget_tests PRIVATE support/child_process_windows.cpp)
