@@ -17,7 +17,14 @@ set(unity_runtime_args $<TARGET_FILE:handretarget-predict> $<TARGET_FILE:handret
     ${CMAKE_BINARY_DIR}/unity-runtime ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared/data/glove)
 add_test(NAME unity.runtime_models COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/runtime_test.sh models ${unity_runtime_args})
 set_tests_properties(unity.runtime_models PROPERTIES FIXTURES_SETUP unity_runtime SKIP_RETURN_CODE 77 TIMEOUT 600)
-foreach(mode parity real alloc badfiles json filters)
+# In sanitizer builds only the steps that run the C++ programs: `models` (train, info and csv on
+# every kind) and `real` (csv on the real recordings); parity, alloc, badfiles, json and filters
+# run Mono alone, on the files `models` made, and would only repeat the Release build's run.
+set(unity_runtime_modes parity real alloc badfiles json filters)
+if(HANDRETARGET_SANITIZE)
+  set(unity_runtime_modes real)
+endif()
+foreach(mode ${unity_runtime_modes})
   add_test(NAME unity.runtime_${mode} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/runtime_test.sh ${mode} ${unity_runtime_args})
   set_tests_properties(unity.runtime_${mode} PROPERTIES FIXTURES_REQUIRED unity_runtime SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
