@@ -174,9 +174,10 @@ TEST_CASE("data-parallel step: dropout masks do not depend on the sharding", "[c
 
 TEST_CASE("data-parallel step: steps without BatchNorm (claimed shards after the first) match the whole batch's",
           "[core][data_parallel]") {
-  const auto [x, y] = random_batch(6);
+  // A Batch, not structured bindings: clang before 16 cannot capture those in a lambda.
+  const Batch b = random_batch(6);
   // Three steps: the first runs as a team, the others as claimed parts; each draws its masks.
-  const auto three_steps = [&](int threads) { return run_steps(x, y, threads, true, false, 3); };
+  const auto three_steps = [&](int threads) { return run_steps(b.x, b.y, threads, true, false, 3); };
   const StepResult whole = three_steps(1), two = three_steps(2);
   check_close(two, whole, 1e-5);
   CHECK(two.next_key == whole.next_key);
