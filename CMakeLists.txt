@@ -12,7 +12,7 @@ option(HANDRETARGET_BUILD_APPS "Build handretarget-train and handretarget-predic
 option(HANDRETARGET_NATIVE "Tune for the building CPU (-march=native); binaries then run only on CPUs like it" OFF)
 option(HANDRETARGET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HANDRETARGET_FUZZ "Build libFuzzer targets (needs clang)" OFF)
-option(HANDRETARGET_PCH "Precompile the test program's third-party headers (Catch2, Eigen, nlohmann/json) once instead of in each of its ~80 files (CI's sanitize and Windows builds; off by default, so that a test file missing an include fails to build)" OFF)
+option(HANDRETARGET_PCH "Precompile the test program's third-party headers (Catch2, Eigen, nlohmann/json) once instead of in each of its ~80 files, about 2 CPU s less per file (CI's sanitize and Windows builds; off by default, so that a test file missing an include fails to build)" OFF)
 option(HANDRETARGET_WERROR "Treat warnings in our own code as errors (CI sets it; off so that another compiler's new warnings do not stop a user's build)" OFF)
 
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)

@@ -21,8 +21,9 @@ foreach(layer ${HANDRETARGET_LAYERS} fuzz)
 endforeach()
 target_link_libraries(handretarget_tests PRIVATE handretarget::handretarget Catch2::Catch2WithMain
                       handretarget_warnings handretarget_tuning)
-# Parsing these three headers is most of the compile time of a test file (about 5 of its 6 CPU
-# seconds, gcc -O3 or clang with the sanitizers); precompiled, they are parsed once per build.
+# Parsing these three headers costs each test file about 2 CPU s (clang 14 with the sanitizers:
+# tests/core/tensor_test.cpp 3.7 -> 1.9 s, ops_test.cpp 11.8 -> 9.6 s; MinGW: tensor_test 3.2 ->
+# 1.8 s); precompiled, they are parsed once per build (5.6 s with clang, 12 s with MinGW).
 if(HANDRETARGET_PCH)
   target_precompile_headers(handretarget_tests PRIVATE <catch2/catch.hpp> <Eigen/Dense> <nlohmann/json.hpp>)
 endif()
