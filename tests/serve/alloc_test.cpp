@@ -22,6 +22,7 @@
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
 #include "serve/serve_test_util.h"
+#include "support/sanitizer.h"
 
 namespace {
 
@@ -88,7 +89,7 @@ void operator delete[](void* p, std::align_val_t) noexcept { release_aligned(p);
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { release_aligned(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { release_aligned(p); }
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#if defined(__GLIBC__) && !defined(HANDRETARGET_TEST_SANITIZER_BUILD)
 // Eigen's dynamic matrices call malloc directly. glibc lets a program interpose malloc; these
 // forward to glibc's own allocator, so glibc's free stays correct for every block.
 extern "C" {
