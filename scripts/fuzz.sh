@@ -12,11 +12,14 @@ cd "$(dirname "$0")/.."
 build="${1:-build-sanitize}"
 seconds="${2:-60}"
 targets=(csv model_file)
+for target in "${targets[@]}"; do
+  exe="$build/tests/fuzz/handretarget_fuzz_$target"
+  [ -x "$exe" ] || { echo "fuzz: $exe is missing (configure $build with -DHANDRETARGET_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++)"; exit 1; }
+done
 mkdir -p "$build/findings"
 pids=()
 for target in "${targets[@]}"; do
   exe="$build/tests/fuzz/handretarget_fuzz_$target"
-  [ -x "$exe" ] || { echo "fuzz: $exe is missing (configure $build with -DHANDRETARGET_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++)"; exit 1; }
   mkdir -p "$build/corpus/$target"
   seeds=("tests/fuzz/corpus/$target")
   if [ -d "tests/fuzz/regressions/$target" ]; then seeds+=("tests/fuzz/regressions/$target"); fi
