@@ -37,7 +37,13 @@ set_tests_properties(core.file_io_windows PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT
 endif()
 target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/onnx_graph_test.cpp)
 # Each CPU-variant object exports exactly its entry function (tests/core/cpu/check_symbols.cmake).
+# Not in sanitizer or fuzzing builds, whose objects are never shipped: clang's UBSan adds weak
+# typeinfo objects of function types (_ZTIF...) to every object there. The release and Windows
+# builds check the objects that ship.
 get_property(_hr_variants GLOBAL PROPERTY HANDRETARGET_KERNEL_VARIANTS)
+if(HANDRETARGET_SANITIZE OR HANDRETARGET_FUZZ)
+  set(_hr_variants "")
+endif()
 foreach(variant ${_hr_variants})
   add_test(NAME core.cpu_variant_symbols.${variant}
     COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DOBJECT=$<TARGET_OBJECTS:handretarget_kernels_${variant}>
