@@ -31,7 +31,15 @@ set(unity_runtime_args $<TARGET_FILE:handretarget-predict> $<TARGET_FILE:handret
     ${CMAKE_BINARY_DIR}/unity-runtime ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared/data/glove)
 add_test(NAME unity.runtime_models COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/runtime_test.sh models ${unity_runtime_args})
 set_tests_properties(unity.runtime_models PROPERTIES FIXTURES_SETUP unity_runtime SKIP_RETURN_CODE 77 TIMEOUT 600)
-foreach(mode parity real alloc badfiles json filters loader sweep)
+# In sanitizer builds only the steps that run the C++ programs: `models` (train, info and csv on
+# every kind) and `real` (csv on the real recordings); parity, alloc, badfiles, json, filters and
+# sweep run Mono alone, on the files `models` made, and would only repeat the Release build's run;
+# loader's C++ side (csv judging hundreds of hostile files) is the model-file fuzz target's ground.
+set(unity_runtime_modes parity real alloc badfiles json filters loader sweep)
+if(HANDRETARGET_SANITIZE)
+  set(unity_runtime_modes real)
+endif()
+foreach(mode ${unity_runtime_modes})
   add_test(NAME unity.runtime_${mode} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/runtime_test.sh ${mode} ${unity_runtime_args})
   set_tests_properties(unity.runtime_${mode} PROPERTIES FIXTURES_REQUIRED unity_runtime SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
