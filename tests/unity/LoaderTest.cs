@@ -359,15 +359,17 @@ static partial class RuntimeTest
         add("preprocessing.context 1.0 (not a JSON integer)", EditHeader(fcnn, "(\"preprocessing\": \\{[^{}]*\"context\": )1", "${1}1.0"), "header.preprocessing.context is 1");
         add("preprocessing without context", EditHeader(fcnn, "(\"preprocessing\": \\{[^{}]*)\"context\": 1,", "${1}"), Load);
 
-        // The two differences (docs/reliability.md): C# refuses them, C++ loads them.
-        add("a duplicate key in the scaler", AddKey(fcnn, "scaler", "\"type\": \"StandardScaler\""), "!duplicate key \"type\"");
+        // Both refuse a key given twice, read or not.
+        add("a duplicate key in the scaler", AddKey(fcnn, "scaler", "\"type\": \"StandardScaler\""), "duplicate key \"type\"");
+        // The difference (docs/reliability.md): C# refuses it, C++ loads it.
         add("synergy.pca.n_components 10.5 (C++ reads 10)", EditHeader(pca, "(\"n_components\": )10", "${1}10.5"), "!header.synergy.pca.n_components: expected an integer");
 
         // The JSON text itself.
         add("training nested 64 levels deep (the limit)", AddKey(fcnn, "training", "\"deep\": " + new string('[', 62) + new string(']', 62)), Load);
         add("training nested 65 levels deep", AddKey(fcnn, "training", "\"deep\": " + new string('[', 63) + new string(']', 63)), "nesting deeper than 64 levels");
         add("training holding 1e400", AddKey(fcnn, "training", "\"x\": 1e400"), "out of the range of a double");
-        add("training holding a duplicate key (not read)", AddKey(fcnn, "training", "\"x\": {\"a\": 1, \"a\": 2}"), Load);
+        add("training holding a duplicate key (not read)", AddKey(fcnn, "training", "\"x\": {\"a\": 1, \"a\": 2}"), "duplicate key \"a\"");
+        add("a duplicate key among the dropped members of a kept record", AddKey(fcnn, "training", "\"y\": 1, \"y\": 2"), "duplicate key \"y\"");
         add("a header of 11 MB (in training)", AddKey(fcnn, "training", "\"bulk\": [" + Repeat("[],", 3700000) + "[]]"), Load);
         add("a header of 11 MB (in an unknown scaler key)", AddKey(fcnn, "scaler", "\"bulk\": [" + Repeat("{},", 3700000) + "{}]"), Load);
 

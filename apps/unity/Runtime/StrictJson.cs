@@ -328,6 +328,7 @@ namespace HandRetarget
                 if (depth > MaxDepth) throw Fail("nesting deeper than " + MaxDepth + " levels");
                 ++pos;  // '{'
                 JsonValue o = JsonValue.MakeObject();
+                HashSet<string> skippedKeys = null;
                 SkipSpace();
                 if (pos < end && b[pos] == '}') { ++pos; return o; }
                 for (;;)
@@ -350,8 +351,10 @@ namespace HandRetarget
                     }
                     else
                     {
-                        // Only what is kept can be read, so only kept keys must be unique (as
-                        // nlohmann::json, the C++ reader takes duplicates anywhere).
+                        // A dropped member's key must be unique too, as the C++ reader requires
+                        // of every key; the policy decides by key, so a duplicate of a dropped
+                        // key is dropped too and is found here.
+                        NoteKey(ref skippedKeys, key, keyAt);
                         Child(keep, depth, null, path, keyAt, -1);
                     }
                     SkipSpace();
@@ -398,6 +401,7 @@ namespace HandRetarget
                     SkipSpace();
                     byte close = obj ? (byte)'}' : (byte)']';
                     if (pos < end && b[pos] == close) { ++pos; return; }
+                    HashSet<string> keys = null;
                     for (int i = 0; ; ++i)
                     {
                         SkipSpace();
@@ -406,8 +410,9 @@ namespace HandRetarget
                         if (obj)
                         {
                             if (pos >= end || b[pos] != '"') throw Fail("expected a string key");
-                            skipKeyAt[level] = pos;
-                            String(false);
+                            int keyAt = pos;
+                            skipKeyAt[level] = keyAt;
+                            NoteKey(ref keys, String(true), keyAt);
                             SkipSpace();
                             if (pos >= end || b[pos] != ':') throw Fail("expected ':' after an object key");
                             ++pos;
@@ -431,6 +436,17 @@ namespace HandRetarget
                         if (c == '-' || (c >= '0' && c <= '9')) { Number(false, checkFloat, level); return; }
                         throw Fail("unexpected character '" + Printable(c) + "'");
                 }
+            }
+
+            // Records the key of a dropped member (its opening quote at keyAt) in keys, made on
+            // first use; a key seen before is refused. Each counts against the reader's limits,
+            // so what a header of dropped objects can make the reader hold stays bounded.
+            void NoteKey(ref HashSet<string> keys, string key, int keyAt)
+            {
+                Count();
+                Kept(key, keyAt);
+                if (keys == null) keys = new HashSet<string>(StringComparer.Ordinal);
+                if (!keys.Add(key)) throw Fail("duplicate key \"" + key + "\"", keyAt);
             }
 
             // The key whose opening quote is at at, decoded (pos is left where it was).
