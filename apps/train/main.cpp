@@ -289,6 +289,18 @@ int run_train(const TrainArgs& a) {
   if (a.given(a.seed_opt)) cfg_json["training"]["seed"] = a.seed;
   if (a.given(a.context_opt)) cfg_json["data"]["context"] = a.context;
   const hr::TrainConfig config = hr::TrainConfig::from_json(cfg_json, cfg_name);
+  // With --test-data those files are the test rows, so the config's own test split does nothing.
+  // The shipped configs set it (they serve both uses): a note, not a refusal.
+  if (const auto split = cfg_json.find("split"); !a.test_data.empty() && split != cfg_json.end() && split->is_object()) {
+    std::string unused;
+    for (const char* key : {"mode", "test_fraction"}) {
+      if (split->contains(key)) unused += (unused.empty() ? "split." : " and split.") + std::string(key);
+    }
+    if (!unused.empty()) {
+      std::fprintf(stderr, "note: %s: %s not used: the --test-data files are the test rows (a by-file split)\n",
+                   cfg_name.c_str(), unused.c_str());
+    }
+  }
 
   hr::CsvOptions csv = csv_options(a.csv);
   csv.input_tolerance = config.input_tolerance;

@@ -111,3 +111,21 @@ TEST_CASE("config mistakes are refused by name: duplicate keys, keys that do not
   }
   CHECK_FALSE(fs::exists(under(d, "m.hrm")));
 }
+
+TEST_CASE("train with --test-data says that the config's own test split is not used", "[apps][config]") {
+  ScratchDir d("results-test-data");
+  const std::string a = under(d, "a.csv"), b = under(d, "b.csv"), out = under(d, "m.hrm");
+  write_recording(a, synthesize({.fingers = 3, .rows = 300, .seed = 1}));
+  write_recording(b, synthesize({.fingers = 3, .rows = 100, .seed = 2}));
+  const std::string cfg = std::string(HANDRETARGET_SOURCE_DIR) + "/configs/fcnn.json";  // sets both keys
+  const AppResult r =
+      run_app(train_bin(), {"--config", cfg, "--data", a, "--test-data", b, "--epochs", "1", "--out", out});
+  INFO("stdout: " << r.out << "\nstderr: " << r.err);
+  CHECK(r.code == 0);
+  CHECK_THAT(r.err, Catch::Contains("note: " + cfg + ": split.mode and split.test_fraction not used: the "
+                                    "--test-data files are the test rows"));
+  // Without --test-data the split applies, and nothing is said.
+  const AppResult split = run_app(train_bin(), {"--config", cfg, "--data", a, "--epochs", "1", "--out", out + "2"});
+  CHECK(split.code == 0);
+  CHECK_THAT(split.err, !Catch::Contains("not used"));
+}
