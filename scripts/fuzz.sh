@@ -2,14 +2,14 @@
 # Runs each libFuzzer target of a -DHANDRETARGET_FUZZ=ON build for SECONDS each, all targets at
 # once (each is one single-threaded process: on two cores the two run side by side), from the
 # committed seeds; exits non-zero if any target finds a crash, a leak or a timeout.
-#   scripts/fuzz.sh [BUILD_DIR (build-sanitize)] [SECONDS (60)]
+#   scripts/fuzz.sh [BUILD_DIR (build-fuzz)] [SECONDS (60)]
 # New corpus entries go to BUILD_DIR/corpus/<target>/ (libFuzzer's first directory); the committed
 # seeds in tests/fuzz/corpus/ and tests/fuzz/regressions/ are read only. A finding leaves
 # BUILD_DIR/findings/<target>-crash-*: add it to tests/fuzz/regressions/<target>/ once fixed,
 # where the normal test suite replays it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build="${1:-build-sanitize}"
+build="${1:-build-fuzz}"
 seconds="${2:-60}"
 targets=(csv model_file)
 for target in "${targets[@]}"; do

@@ -50,7 +50,7 @@ wine cmd /c exit </dev/null >/dev/null 2>&1
 
 source scripts/ccache.sh
 cmake -S . -B build-windows -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/mingw-w64-x86_64.cmake -DCMAKE_BUILD_TYPE=Release \
-  -DHANDRETARGET_BUILD_BENCH=OFF -DHANDRETARGET_PCH=ON -DHANDRETARGET_LINUX_BUILD_DIR="$PWD/build" "${ccache_flags[@]}" >/dev/null
+  -DHANDRETARGET_BUILD_BENCH=OFF -DHANDRETARGET_LINUX_BUILD_DIR="$PWD/build" "${ccache_flags[@]}" >/dev/null
 cmake --build build-windows -j"$(nproc)"
 # The Linux apps for the cross-platform check (CI's first stage has built them already).
 if [ ! -x build/apps/train/handretarget-train ] || [ ! -x build/apps/predict/handretarget-predict ]; then
