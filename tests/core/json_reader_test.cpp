@@ -154,7 +154,11 @@ TEST_CASE("json_excerpt: a value cut to a short ASCII line with its size", "[cor
 
 TEST_CASE("JsonReader::finish names a few unknown keys and counts the rest", "[core][json]") {
   Json j = Json::object();
-  for (int i = 0; i < 100000; ++i) j["k" + std::to_string(i)] = i;
+  for (int i = 0; i < 100000; ++i) {
+    std::string key = "k";  // not "k" + to_string(i): GCC 12 at -O3 warns -Wrestrict inside it
+    key += std::to_string(i);
+    j[key] = i;
+  }
   JsonReader r(j, "c");
   try {
     r.finish();
