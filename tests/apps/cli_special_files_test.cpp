@@ -9,9 +9,9 @@
 #include <memory>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "apps/run_app.h"
+#include "handretarget/core/file_io.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/io/sha256.h"
@@ -26,12 +26,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string bytes_of(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string bytes_of(const std::string& path) { return read_file(path); }
 
 struct Files : ScratchDir {
   std::string csv, model;

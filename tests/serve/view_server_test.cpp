@@ -13,13 +13,13 @@
 #include <memory>
 #include <optional>
 #include <regex>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <catch2/catch.hpp>
 
+#include "handretarget/core/file_io.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
 #include "serve/serve_test_util.h"
@@ -32,12 +32,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string bytes_of(const fs::path& p) { return read_file(p.string()); }
 
 // A running `view --serve`: a recording, the small test model, stand-in bundle files (the real
 // bundle needs node at build time; the server serves whatever files view wrote).
