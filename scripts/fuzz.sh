@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs each libFuzzer target of a -DHANDRETARGET_FUZZ=ON build for SECONDS each, all targets at
-# once (each is one single-threaded process: on two cores the two run side by side), from the
+# once (each is one single-threaded process: on two cores they run side by side), from the
 # committed seeds; exits non-zero if any target finds a crash, a leak or a timeout.
 #   scripts/fuzz.sh [BUILD_DIR (build-fuzz)] [SECONDS (60)]
 # New corpus entries go to BUILD_DIR/corpus/<target>/ (libFuzzer's first directory); the committed
@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${1:-build-fuzz}"
 seconds="${2:-60}"
-targets=(csv model_file)
+targets=(csv model_file hello)
 for target in "${targets[@]}"; do
   exe="$build/tests/fuzz/handretarget_fuzz_$target"
   [ -x "$exe" ] || { echo "fuzz: $exe is missing (configure $build with -DHANDRETARGET_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++)"; exit 1; }

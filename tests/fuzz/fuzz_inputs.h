@@ -4,10 +4,12 @@
 // library's documented exception; anything else throws FuzzFinding, crashes or trips a sanitizer.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -17,6 +19,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/serve/glove_inputs.h"
+#include "handretarget/serve/hello.h"
 #include "handretarget/io/model_file.h"
 #include "handretarget/io/trained_model.h"
 
@@ -134,6 +137,40 @@ inline void model_input(std::string_view bytes) {
     detail::load_model(bytes);
   } else if (const std::string file = detail::frame_model_file(bytes); !file.empty()) {
     detail::load_model(file);
+  }
+}
+
+// The v2 hello parser (serve/hello.h) on arbitrary bytes, as a connection's first bytes: it never
+// throws; an accepted hello has valid filters and encodes back to its own 32 bytes (reserved
+// bytes are zero); a refusal names its field; every prefix agrees with the whole (a prefix is
+// never "not a hello" when the whole is one, never accepted). The same bytes also go to the
+// server-hello decoder, which returns or throws ParseError.
+inline void hello_input(std::span<const std::byte> bytes) {
+  const HelloParse whole = parse_hello(bytes);
+  require(whole.state != HelloState::kNeedMore || bytes.size() < kHelloBytes, "32 bytes always decide");
+  if (whole.state == HelloState::kAccepted) {
+    require(bytes.size() >= kHelloBytes, "accepted from 32 bytes");
+    try {
+      if (whole.options.smooth) validate(whole.options.filters().one_euro, "fuzz");
+    } catch (const ConfigError&) {
+      throw FuzzFinding("an accepted hello has smoothing options out of range");
+    }
+    const auto again = encode_hello(whole.options);
+    require(std::memcmp(again.data(), bytes.data(), kHelloBytes) == 0, "an accepted hello encodes to its own bytes");
+  }
+  if (whole.state == HelloState::kRefused) {
+    require(!whole.field.empty() && whole.reason.rfind(whole.field + ": ", 0) == 0, "a refusal names its field");
+  }
+  for (std::size_t n = 0; n < std::min(bytes.size(), kHelloBytes); ++n) {
+    const HelloState part = parse_hello(bytes.first(n)).state;
+    require(part != HelloState::kAccepted, "a prefix shorter than 32 bytes is never accepted");
+    if (part == HelloState::kNotHello) require(whole.state == HelloState::kNotHello, "not a hello stays not a hello");
+    if (part == HelloState::kRefused) require(whole.state == HelloState::kRefused, "a refusal stays a refusal");
+  }
+  try {
+    const ServerHello h = decode_server_hello(bytes);
+    require(h.text.size() <= kMaxServerTextBytes, "server text within its cap");
+  } catch (const ParseError&) {
   }
 }
 

@@ -51,6 +51,20 @@ TEST_CASE("fuzz regressions and seeds: the model-file loader loads or refuses cl
   }
 }
 
+TEST_CASE("fuzz regressions and seeds: the hello parser accepts or refuses cleanly", "[serve][hello][fuzz]") {
+  const auto files = inputs_of("hello");
+  REQUIRE(files.size() >= 4);
+  int accepted = 0;
+  for (const auto& f : files) {
+    INFO(f.string());
+    const std::string bytes = handretarget::read_file(f.string());
+    const std::span<const std::byte> b(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size());
+    CHECK_NOTHROW(handretarget::fuzz::hello_input(b));
+    if (handretarget::parse_hello(b).state == handretarget::HelloState::kAccepted) ++accepted;
+  }
+  CHECK(accepted >= 3);  // the seeds are mostly valid hellos, for mutations to start from
+}
+
 // Seeds that do not load would only teach the fuzzer the loader's refusals: after a format
 // change they are regenerated (tests/fuzz/corpus/make_model_file_seeds.py).
 TEST_CASE("fuzz seeds: every model-file seed loads", "[train][model-file][fuzz]") {

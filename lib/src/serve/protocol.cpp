@@ -73,6 +73,25 @@ bool FrameAssembler::next(RequestInputs& inputs) {
   return true;
 }
 
+const std::byte* FrameAssembler::next_frame() {
+  if (buffered() < frame_bytes_) return nullptr;
+  const std::byte* f = buf_.data() + begin_;
+  begin_ += frame_bytes_;
+  // Not reset to 0 when empty: the caller still reads the frame; prepare() compacts.
+  return f;
+}
+
+void FrameAssembler::pop(std::size_t n) {
+  assert(n <= buffered());
+  begin_ += n;
+  if (begin_ == end_) begin_ = end_ = 0;
+}
+
+void FrameAssembler::set_frame_bytes(std::size_t n) {
+  assert(n >= 1 && n <= kCapacity);
+  frame_bytes_ = n;
+}
+
 int InputSanitizer::apply(RequestInputs& inputs) {
   int changed = 0;
   ++counts_.frames;

@@ -59,19 +59,31 @@ class FrameAssembler {
   // Copies as much of data as fits; returns how many bytes were taken.
   std::size_t feed(std::span<const std::byte> data);
   // Pops the next whole frame into inputs (unsanitised); false when fewer than 16 bytes wait.
+  // Only for 16-byte frames (the default frame size).
   bool next(RequestInputs& inputs);
+  // The next whole frame of frame_bytes() bytes, popped, or nullptr when fewer wait. The pointer
+  // is valid until the next prepare(), feed() or clear().
+  const std::byte* next_frame();
+  // The buffered bytes, unpopped (the connection's first bytes, to look for a hello).
+  std::span<const std::byte> peek() const { return {buf_.data() + begin_, buffered()}; }
+  // Drops n buffered bytes from the front (n <= buffered()).
+  void pop(std::size_t n);
+  // Frame size from now on, 1..kCapacity (16 by default; 24 for v2 frames with the sender's time).
+  void set_frame_bytes(std::size_t n);
+  std::size_t frame_bytes() const { return frame_bytes_; }
 
   std::size_t buffered() const { return end_ - begin_; }
-  std::size_t frames_ready() const { return buffered() / kRequestBytes; }
+  std::size_t frames_ready() const { return buffered() / frame_bytes_; }
   bool full() const { return buffered() == kCapacity; }
   // Bytes of an incomplete frame at the end of the buffer (what a client sent of a frame so far).
-  std::size_t partial_bytes() const { return buffered() % kRequestBytes; }
+  std::size_t partial_bytes() const { return buffered() % frame_bytes_; }
   void clear() { begin_ = end_ = 0; }
 
  private:
   std::array<std::byte, kCapacity> buf_{};
   std::size_t begin_ = 0;
   std::size_t end_ = 0;
+  std::size_t frame_bytes_ = kRequestBytes;
 };
 
 struct SanitizerCounts {
