@@ -1,5 +1,5 @@
 # handretarget-predict (serve / csv / info) and handretarget-loadgen. Asio is standalone and
-# header-only (Debian libasio-dev); only server.cpp, page_server.cpp and loadgen.cpp include it.
+# header-only (Debian libasio-dev); only server.cpp, replay.cpp, page_server.cpp and loadgen.cpp include it.
 if(NOT ASIO_INCLUDE_DIR)
   find_path(ASIO_INCLUDE_DIR asio.hpp REQUIRED DOC "standalone Asio (Debian libasio-dev)")
 endif()
@@ -17,7 +17,7 @@ else()
   set(HANDRETARGET_SERVER_PLATFORM platform_posix.cpp)
 endif()
 
-add_executable(handretarget-predict main.cpp server.cpp view.cpp page_server.cpp ${HANDRETARGET_SERVER_PLATFORM}
+add_executable(handretarget-predict main.cpp server.cpp recorder.cpp replay.cpp view.cpp page_server.cpp ${HANDRETARGET_SERVER_PLATFORM}
                ${PROJECT_SOURCE_DIR}/apps/common/utf8_args.cpp)
 target_include_directories(handretarget-predict PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_link_libraries(handretarget-predict PRIVATE handretarget::handretarget handretarget_warnings

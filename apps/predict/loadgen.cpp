@@ -7,6 +7,8 @@
 // --threads T < N runs the N connections on T event-loop threads instead (one request in flight
 // per connection, as wrk does): on a small machine 16 blocking client threads spend more CPU on
 // wake-ups than the server under test, and that is what their p99 then measures.
+// --v2: each connection begins with a protocol v2 hello (no options) and reads v2 replies
+// (a status byte, 3 zero bytes, the angles), to compare the two protocols' round trips.
 // Connects only to 127.0.0.1 or ::1, and exits by itself (status 3 past --timeout).
 #include <algorithm>
 #include <atomic>
@@ -25,6 +27,7 @@
 #include <asio.hpp>
 
 #include "common/cli.h"
+#include "handretarget/serve/hello.h"
 #include "handretarget/serve/protocol.h"
 #include "handretarget/io/trained_model.h"
 
@@ -45,7 +48,13 @@ struct LoadgenArgs {
   std::string model;
   double timeout_s = 120.0;
   bool spin = false;
+  bool v2 = false;
 };
+
+// Set once before the clients start: v2 replies have a header before the angles.
+bool g_v2 = false;
+std::size_t reply_size(int angles) { return g_v2 ? hr::v2_reply_bytes(angles) : hr::reply_bytes(angles); }
+std::size_t angles_offset() { return g_v2 ? hr::kReplyHeaderBytes : 0; }
 
 struct ClientResult {
   std::vector<double> rtt_us;
@@ -71,6 +80,17 @@ void connect_with_retry(tcp::socket& s, const tcp::endpoint& ep) {
   }
   if (ec) throw std::runtime_error("connect: " + ec.message());
   s.set_option(tcp::no_delay(true));
+  if (!g_v2) return;
+  const auto hello = hr::encode_hello(hr::HelloOptions{});
+  asio::write(s, asio::buffer(hello));
+  std::vector<std::byte> head(hr::kServerHelloFixedBytes);
+  asio::read(s, asio::buffer(head));
+  const std::size_t n = hr::server_hello_size(head);
+  if (n == 0) throw std::runtime_error("--v2: the server's reply to the hello is not a server hello (a v1-only server?)");
+  head.resize(n);
+  asio::read(s, asio::buffer(head.data() + hr::kServerHelloFixedBytes, n - hr::kServerHelloFixedBytes));
+  const hr::ServerHello h = hr::decode_server_hello(head);
+  if (!h.accepted) throw std::runtime_error("--v2: the server refused the hello: " + h.text);
 }
 
 void next_request(std::uint32_t& rng, std::byte* req) {
@@ -91,7 +111,7 @@ void run_client(const tcp::endpoint& ep, int id, long warmup, long requests, int
     tcp::socket s(io);
     connect_with_retry(s, ep);
     res.rtt_us.reserve(static_cast<std::size_t>(requests));
-    std::vector<std::byte> reply(hr::reply_bytes(angles));
+    std::vector<std::byte> reply(reply_size(angles));
     std::vector<float> values(static_cast<std::size_t>(angles));
     std::byte req[hr::kRequestBytes];
     std::uint32_t rng = 12345u + static_cast<std::uint32_t>(id) * 7919u;
@@ -104,7 +124,7 @@ void run_client(const tcp::endpoint& ep, int id, long warmup, long requests, int
       asio::read(s, asio::buffer(reply));
       const Clock::time_point t1 = Clock::now();
       if (i >= warmup) res.rtt_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-      hr::decode_reply(reply.data(), values);
+      hr::decode_reply(reply.data() + angles_offset(), values);
       for (float v : values) res.nonfinite += std::isfinite(v) ? 0 : 1;
     }
     res.end = Clock::now();
@@ -118,7 +138,7 @@ void run_client(const tcp::endpoint& ep, int id, long warmup, long requests, int
 class LoopClient {
  public:
   LoopClient(asio::io_context& io, int id, long warmup, long requests, int angles, ClientResult& res)
-      : s_(io), warmup_(warmup), requests_(requests), reply_(hr::reply_bytes(angles)),
+      : s_(io), warmup_(warmup), requests_(requests), reply_(reply_size(angles)),
         values_(static_cast<std::size_t>(angles)), rng_(12345u + static_cast<std::uint32_t>(id) * 7919u), res_(res) {
     res_.rtt_us.reserve(static_cast<std::size_t>(requests));
   }
@@ -137,7 +157,7 @@ class LoopClient {
         if (e) return fail(e);
         const Clock::time_point t1 = Clock::now();
         if (i_ >= warmup_) res_.rtt_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0_).count());
-        hr::decode_reply(reply_.data(), values_);
+        hr::decode_reply(reply_.data() + angles_offset(), values_);
         for (float v : values_) res_.nonfinite += std::isfinite(v) ? 0 : 1;
         ++i_;
         send();
@@ -195,6 +215,7 @@ int run(const LoadgenArgs& a) {
   if (spin && nthreads == clients) throw hr::cli::UsageError("--spin needs --threads below --clients (event loops)");
   if (nthreads > clients) throw hr::cli::UsageError("--threads must be in 1..clients");
   const int angles = a.model.empty() ? a.angles : hr::load_trained_model(a.model).layout.n_angles();
+  g_v2 = a.v2;
   const tcp::endpoint ep(addr, static_cast<unsigned short>(port));
 
   std::vector<ClientResult> results(static_cast<std::size_t>(clients));
@@ -241,9 +262,9 @@ int run(const LoadgenArgs& a) {
   }
   std::sort(all.begin(), all.end());
   const double wall = std::chrono::duration<double>(last - first).count();
-  std::printf("loadgen %s port %d: clients %d on %d %s, %ld requests each after %ld warm-up, %d-float replies\n",
+  std::printf("loadgen %s port %d: clients %d on %d %s, %ld requests each after %ld warm-up, %d-float replies, protocol %s\n",
               host.c_str(), port, clients, nthreads, nthreads == clients ? "blocking threads" : "event-loop threads",
-              requests, warmup, angles);
+              requests, warmup, angles, a.v2 ? "v2" : "v1");
   std::printf("rtt_us p50 %.1f p90 %.1f p99 %.1f max %.1f; %.0f requests/s; non-finite values %ld\n",
               percentile(all, 50), percentile(all, 90), percentile(all, 99), all.back(),
               static_cast<double>(all.size()) / wall, nonfinite);
@@ -279,6 +300,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->transform(hr::cli::in_range(1, 4096));
   app.add_option("--model", a.model, "take the reply size from this model file")->type_name("FILE");
+  app.add_flag("--v2", a.v2, "begin each connection with a protocol v2 hello (no options) and read v2 replies");
   app.add_option("--timeout", a.timeout_s, "give up after this many seconds (exit 3)")
       ->capture_default_str()
       ->type_name("S")

@@ -17,6 +17,7 @@
 #include "handretarget/serve/glove_inputs.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
+#include "replay.h"
 #include "server.h"
 #include "view.h"
 
@@ -60,7 +61,9 @@ int run_serve(const ServeArgs& a) {
   }
   // Load before binding: a bad model file must fail start-up, not the first request.
   const hr::Predictor predictor = load_predictor(a.model, a.allow_incomplete);
-  const hr::app::ServerStats s = hr::app::run_server(predictor, o, [&](const std::string& address) {
+  hr::app::ServerOptions options = o;
+  options.model_unfinished = !hr::is_complete_model(predictor.model());
+  const hr::app::ServerStats s = hr::app::run_server(predictor, options, [&](const std::string& address) {
     std::printf("handretarget-predict: listening on %s; %s; %zu-byte replies; max-clients %d, idle-timeout %g s; cpu %s\n",
                 address.c_str(), predictor.summary().c_str(), hr::reply_bytes(predictor.n_angles()),
                 o.max_clients, o.idle_timeout_s, hr::cpu::describe().c_str());
@@ -69,14 +72,16 @@ int run_serve(const ServeArgs& a) {
   std::printf("handretarget-predict: stopped; %llu requests, %llu connections (%llu refused over max-clients, "
               "%llu replaced by a newcomer, %llu refused out of descriptors, %llu idle, %llu stalled mid-frame, "
               "%llu send timeouts, %llu errors); inputs clamped %llu, replaced %llu; non-finite replies "
-              "replaced %llu\n",
+              "replaced %llu; protocol v2 connections %llu, hellos refused %llu; recorded %llu (%llu recording errors)\n",
               static_cast<unsigned long long>(s.requests), static_cast<unsigned long long>(s.accepted),
               static_cast<unsigned long long>(s.rejected), static_cast<unsigned long long>(s.evicted),
               static_cast<unsigned long long>(s.fd_limit), static_cast<unsigned long long>(s.idle_closed),
               static_cast<unsigned long long>(s.stalled),
               static_cast<unsigned long long>(s.send_timeouts), static_cast<unsigned long long>(s.errors),
               static_cast<unsigned long long>(s.inputs.clamped), static_cast<unsigned long long>(s.inputs.replaced),
-              static_cast<unsigned long long>(predictor.non_finite_outputs()));
+              static_cast<unsigned long long>(predictor.non_finite_outputs()), static_cast<unsigned long long>(s.v2),
+              static_cast<unsigned long long>(s.hellos_refused), static_cast<unsigned long long>(s.recordings),
+              static_cast<unsigned long long>(s.record_errors));
   return 0;
 }
 
@@ -252,6 +257,11 @@ void define_serve(CLI::App& cmd, ServeArgs& a) {
       ->transform(hr::cli::in_range(0.0, 1e6));
   cmd.add_flag("--allow-remote", o.allow_remote, "allow a non-loopback --host (there is no authentication)");
   define_filters(cmd, o.filters, "each request's arrival time");
+  cmd.add_option("--record", o.record_dir,
+                 "write each connection's requests and replies to DIR/<start time>-<side>-<n>.csv (the Unity logger's "
+                 "format plus SenderTime and Status) and its options to a .json beside it; created if missing, "
+                 "existing files are never overwritten (docs/wire-protocol.md)")
+      ->type_name("DIR");
   cmd.add_flag("--allow-incomplete", a.allow_incomplete,
                "serve a model whose training did not finish (a MODEL.partial checkpoint, \"complete\": false)");
 }
@@ -313,6 +323,13 @@ int main(int argc, char** argv) {
       "guard (a non-finite reply becomes the open-hand reply) are in the graph (docs/onnx.md). A model whose\n"
       "training did not finish (\"complete\": false) is refused without --allow-incomplete.");
   define_export(*exp, export_args);
+  hr::app::ReplayArgs replay_args;
+  CLI::App* replay = hr::cli::add_command(
+      app, "replay", "play a glove log to a running server (protocol v2) at its timestamps and time the replies",
+      "Rows are sent at the log's TimeStamp (20 Hz without one), divided by --speed, each with its time, so the\n"
+      "server smooths on the log's clock; the replies are written in the Unity logger's format. Prints latency\n"
+      "p50/p99/max and how late each send was. --check --model FILE compares every reply with csv on the log.");
+  hr::app::define_replay(*replay, replay_args);
   hr::app::ViewArgs view_args;
   view_args.argv0 = argv[0];
   CLI::App* view = hr::cli::add_command(
@@ -332,6 +349,11 @@ int main(int argc, char** argv) {
     if (*serve) return run_serve(serve_args);
     if (*csv) return run_csv(csv_args);
     if (*exp) return run_export(export_args);
+    if (*replay) {
+      return hr::app::run_replay(replay_args, [&](const std::string& path) {
+        return load_predictor(path, replay_args.allow_incomplete);
+      });
+    }
     if (*view) {
       return hr::app::run_view(view_args, [&](const std::string& bytes) {
         return load_predictor(view_args.model, view_args.allow_incomplete, bytes);

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <limits>
 #include <cstdlib>
 #include <memory>
 #include <new>
@@ -13,7 +16,12 @@
 
 #include "handretarget/core/quote.h"
 
+#include "handretarget/core/errors.h"
+#include "handretarget/core/file_io.h"
+#include "handretarget/core/paths.h"
+
 #include "platform.h"
+#include "recorder.h"
 
 namespace handretarget::app {
 
@@ -43,7 +51,8 @@ class Server;
 // asio operation, so a handler that runs after close() still finds valid memory.
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
-  Connection(Server& server, tcp::socket socket, const Predictor& predictor, std::size_t backlog, int slot);
+  Connection(Server& server, tcp::socket socket, const Predictor& predictor, std::size_t backlog, int slot,
+             std::uint64_t ordinal);
   void start();
   void close(std::uint64_t ServerStats::*reason);
   // SIGINT/SIGTERM: stop reading, answer the whole frames already received, then close.
@@ -57,14 +66,28 @@ class Connection : public std::enable_shared_from_this<Connection> {
     return !completed_any_ || now - last_request_ >= seconds(kEvictionGraceS);
   }
   Clock::time_point last_request() const { return last_request_; }
+  // --record: hands the buffered rows to the OS (the sweep timer calls it every 0.25 s at most).
+  void flush_recording();
 
  private:
   void pump();
+  // The connection's first bytes: a hello (v2) or not (v1). False while they cannot tell yet.
+  bool decide_protocol();
+  // A bad hello: the server's refusal naming the field, then close once it is sent.
+  void refuse(const HelloParse& why);
+  // One v2 request frame -> its reply at out_end_.
+  void answer_v2(const std::byte* frame);
+  bool room_for_reply() const { return out_free() >= reply_size_ + kMessageRoom; }
   void flush();
   void start_read();
   void on_received(std::size_t n);
   std::size_t out_free() const { return out_.size() - out_end_; }
   void compact_out();
+  void start_recording(int version);
+  void record(const RequestInputs& raw, double sender_s, int status);
+  // out_ keeps this much beyond the reply backlog for one server message (hello reply or error).
+  static constexpr std::size_t kMessageRoom = kServerHelloFixedBytes + kMaxServerTextBytes;
+  enum class Protocol { kUndecided, kV1, kV2 };
 
   Server& server_;
   tcp::socket socket_;
@@ -76,11 +99,21 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::size_t out_begin_ = 0;
   std::size_t out_end_ = 0;
   std::size_t reply_bytes_;
+  std::size_t reply_size_;  // reply_bytes_ (v1) or v2_reply_bytes
+  Protocol protocol_ = Protocol::kUndecided;
+  HelloOptions hello_;
+  std::uint64_t frames_ = 0;     // request frames answered
+  double last_sender_time_ = 0;  // v2 with timestamps: the last finite sender time
+  std::uint64_t ordinal_;         // this connection's number since the server started (1, 2, ...)
+  std::chrono::system_clock::time_point accepted_wall_;
+  Clock::time_point accepted_;
+  std::unique_ptr<SessionRecorder> recorder_;
   int slot_;
   bool completed_any_ = false;
   bool reading_ = false;
   bool writing_ = false;
   bool draining_ = false;
+  bool closing_ = false;  // a refusal is queued: send it, read nothing more, close
   bool closed_ = false;
   // Activity is counted in whole requests, not bytes, so a client dribbling a byte at a time
   // is not active (slow-loris): the idle timeout runs from the last complete request (or the
@@ -229,7 +262,8 @@ class Server {
     }
     const int slot = static_cast<int>(free_slot - slots_.begin());
     try {
-      auto c = std::make_shared<Connection>(*this, std::move(socket), predictor_, options_.max_backlog_bytes, slot);
+      auto c = std::make_shared<Connection>(*this, std::move(socket), predictor_, options_.max_backlog_bytes, slot,
+                                            stats_.accepted + 1);
       *free_slot = c;
       ++active_;
       ++stats_.accepted;
@@ -280,6 +314,7 @@ class Server {
       for (auto& c : slots_) {
         if (!c) continue;
         auto keep = c;  // check_timeouts may release the slot
+        keep->flush_recording();
         if (stopping_ && now >= drain_deadline_) {
           keep->close(&ServerStats::send_timeouts);
         } else {
@@ -307,13 +342,17 @@ class Server {
 };
 
 Connection::Connection(Server& server, tcp::socket socket, const Predictor& predictor, std::size_t backlog,
-                       int slot)
+                       int slot, std::uint64_t ordinal)
     : server_(server),
       socket_(std::move(socket)),
       stream_(predictor, server.options().filters),
       angles_(static_cast<std::size_t>(predictor.n_angles())),
-      out_(std::max(backlog, reply_bytes(predictor.n_angles()))),
+      out_(std::max(backlog, v2_reply_bytes(predictor.n_angles())) + kMessageRoom),
       reply_bytes_(reply_bytes(predictor.n_angles())),
+      reply_size_(reply_bytes_),
+      ordinal_(ordinal),
+      accepted_wall_(std::chrono::system_clock::now()),
+      accepted_(Clock::now()),
       slot_(slot),
       last_request_(Clock::now()),
       frame_started_(last_request_),
@@ -327,6 +366,8 @@ void Connection::start() { pump(); }
 void Connection::close(std::uint64_t ServerStats::*reason) {
   if (closed_) return;
   closed_ = true;
+  flush_recording();
+  recorder_.reset();
   if (reason) ++(server_.stats().*reason);
   server_.stats().inputs += sanitizer_.counts();
   asio::error_code ignored;
@@ -353,7 +394,13 @@ void Connection::check_timeouts(Clock::time_point now, const ServerOptions& o) {
     }
   } else if (o.frame_timeout_s > 0 && assembler_.partial_bytes() > 0 &&
              now - frame_started_ > seconds(o.frame_timeout_s)) {
-    close(&ServerStats::stalled);
+    if (protocol_ == Protocol::kUndecided && !draining_) {
+      refuse(truncated_hello(assembler_.buffered()));  // a hello begun and not finished
+      ++server_.stats().stalled;
+      pump();
+    } else {
+      close(&ServerStats::stalled);
+    }
   } else if (o.idle_timeout_s > 0 && now - last_request_ > seconds(o.idle_timeout_s)) {
     close(&ServerStats::idle_closed);
   }
@@ -362,7 +409,7 @@ void Connection::check_timeouts(Clock::time_point now, const ServerOptions& o) {
 void Connection::compact_out() {
   if (out_begin_ == out_end_) {
     out_begin_ = out_end_ = 0;
-  } else if (out_begin_ > 0 && out_free() < reply_bytes_) {
+  } else if (out_begin_ > 0 && !room_for_reply()) {
     std::copy(out_.begin() + static_cast<std::ptrdiff_t>(out_begin_),
               out_.begin() + static_cast<std::ptrdiff_t>(out_end_), out_.begin());
     out_end_ -= out_begin_;
@@ -374,30 +421,184 @@ void Connection::pump() {
   if (closed_) return;
   // Answer whole frames while the backlog has room; the rest wait in the assembler, and we stop
   // reading until the client drains its replies (bounded memory for clients that never read).
-  RequestInputs in;
   compact_out();
-  while (out_free() >= reply_bytes_ && assembler_.next(in)) {
-    sanitizer_.apply(in);
-    // The smoothing filter's frame time: when the read that completed a request arrived
-    // (docs/wire-protocol.md); requests of one read share it.
-    stream_.predict(in.data(), angles_.data(),
-                    std::chrono::duration<double>(last_request_.time_since_epoch()).count());
-    encode_reply(angles_, out_.data() + out_end_);
-    out_end_ += reply_bytes_;
+  const bool decided = protocol_ != Protocol::kUndecided || decide_protocol();
+  while (decided && !closing_ && room_for_reply()) {
+    const std::byte* frame = assembler_.next_frame();
+    if (!frame) break;
+    // A hello where a frame was due: the v1 exception (8 bytes no glove sends) that lets a
+    // confused client be told instead of answered with a pose of garbage.
+    if (is_hello_magic(frame)) {
+      refuse(late_hello(frames_));
+      break;
+    }
+    if (protocol_ == Protocol::kV1) {
+      RequestInputs in = decode_request(frame);
+      const RequestInputs raw = in;
+      sanitizer_.apply(in);
+      // The smoothing filter's frame time: when the read that completed a request arrived
+      // (docs/wire-protocol.md); requests of one read share it.
+      stream_.predict(in.data(), angles_.data(),
+                      std::chrono::duration<double>(last_request_.time_since_epoch()).count());
+      encode_reply(angles_, out_.data() + out_end_);
+      if (recorder_) record(raw, std::numeric_limits<double>::quiet_NaN(), -1);
+    } else {
+      answer_v2(frame);
+    }
+    out_end_ += reply_size_;
+    ++frames_;
     ++server_.stats().requests;
     compact_out();
   }
+  if (!decided && draining_ && assembler_.buffered() > 0 && !closing_) {
+    refuse(truncated_hello(assembler_.buffered()));  // the client ended mid-hello
+  }
   flush();
   if (closed_) return;
-  if (draining_) {
-    if (!reading_ && !writing_ && out_begin_ == out_end_ && assembler_.frames_ready() == 0) {
+  if (draining_ || closing_) {
+    if (!reading_ && !writing_ && out_begin_ == out_end_ && (closing_ || assembler_.frames_ready() == 0)) {
       asio::error_code ignored;
       socket_.shutdown(tcp::socket::shutdown_both, ignored);
       close(nullptr);
     }
     return;
   }
-  if (!reading_ && out_free() >= reply_bytes_ && !assembler_.full()) start_read();
+  if (!reading_ && room_for_reply() && !assembler_.full()) start_read();
+}
+
+bool Connection::decide_protocol() {
+  const HelloParse p = parse_hello(assembler_.peek());
+  switch (p.state) {
+    case HelloState::kNotHello:
+      assembler_.set_frame_bytes(kRequestBytes);
+      protocol_ = Protocol::kV1;
+      hello_.mirror = server_.options().filters.mirror;
+      hello_.smooth = server_.options().filters.smooth;
+      if (hello_.smooth) {
+        hello_.min_cutoff_hz = server_.options().filters.one_euro.min_cutoff_hz;
+        hello_.beta = server_.options().filters.one_euro.beta;
+      }
+      start_recording(1);
+      return true;
+    case HelloState::kNeedMore:
+      // Timed as one frame: the frame timeout then closes a hello that never completes.
+      if (assembler_.buffered() > 0) assembler_.set_frame_bytes(kHelloBytes);
+      return false;
+    case HelloState::kRefused:
+      refuse(p);
+      return false;
+    case HelloState::kAccepted:
+      break;
+  }
+  hello_ = p.options;
+  assembler_.pop(kHelloBytes);
+  assembler_.set_frame_bytes(hello_.request_bytes());
+  // Built here, not per request: the stream's workspace and the filter's state are this
+  // connection's own, whatever the server's defaults.
+  stream_ = Predictor::Stream(server_.predictor(), hello_.filters());
+  protocol_ = Protocol::kV2;
+  reply_size_ = v2_reply_bytes(server_.predictor().n_angles());
+  ++server_.stats().v2;
+  ServerHello h;
+  h.accepted = true;
+  h.status = server_.options().model_unfinished ? kStatusUnfinished : kStatusOk;
+  h.n_angles = static_cast<std::uint16_t>(server_.predictor().n_angles());
+  h.options = hello_;
+  h.text = server_.predictor().summary();
+  const std::vector<std::byte> msg = encode_server_hello(h);
+  std::copy(msg.begin(), msg.end(), out_.begin() + static_cast<std::ptrdiff_t>(out_end_));
+  out_end_ += msg.size();
+  start_recording(2);
+  return true;
+}
+
+void Connection::start_recording(int version) {
+  const std::string& dir = server_.options().record_dir;
+  if (dir.empty()) return;
+  try {
+    recorder_ = std::make_unique<SessionRecorder>(dir, accepted_wall_, ordinal_, version, hello_,
+                                                  server_.predictor().layout(), server_.predictor().summary());
+    ++server_.stats().recordings;
+  } catch (const std::exception& e) {
+    ++server_.stats().record_errors;
+    std::fprintf(stderr, "handretarget-predict: warning: connection %llu is not recorded: %s\n",
+                 static_cast<unsigned long long>(ordinal_), e.what());
+  }
+}
+
+void Connection::record(const RequestInputs& raw, double sender_s, int status) {
+  try {
+    recorder_->row(std::chrono::duration<double>(last_request_ - accepted_).count(), sender_s, raw, status, angles_);
+  } catch (const std::exception& e) {
+    ++server_.stats().record_errors;
+    std::fprintf(stderr, "handretarget-predict: warning: recording of connection %llu stopped: %s\n",
+                 static_cast<unsigned long long>(ordinal_), e.what());
+    recorder_.reset();
+  }
+}
+
+void Connection::flush_recording() {
+  if (!recorder_) return;
+  try {
+    recorder_->flush();
+  } catch (const std::exception& e) {
+    ++server_.stats().record_errors;
+    std::fprintf(stderr, "handretarget-predict: warning: recording of connection %llu stopped: %s\n",
+                 static_cast<unsigned long long>(ordinal_), e.what());
+    recorder_.reset();
+  }
+}
+
+void Connection::refuse(const HelloParse& why) {
+  ServerHello h;
+  h.accepted = false;
+  h.status = server_.options().model_unfinished ? kStatusUnfinished : kStatusOk;
+  h.n_angles = static_cast<std::uint16_t>(server_.predictor().n_angles());
+  h.options = why.options;
+  h.text = why.reason;
+  const std::vector<std::byte> msg = encode_server_hello(h);
+  // Every reply is room_for_reply()-checked, so after moving the unsent bytes to the front at
+  // least kMessageRoom is free.
+  if (out_begin_ > 0) {
+    std::copy(out_.begin() + static_cast<std::ptrdiff_t>(out_begin_), out_.begin() + static_cast<std::ptrdiff_t>(out_end_),
+              out_.begin());
+    out_end_ -= out_begin_;
+    out_begin_ = 0;
+  }
+  std::copy(msg.begin(), msg.end(), out_.begin() + static_cast<std::ptrdiff_t>(out_end_));
+  out_end_ += msg.size();
+  ++server_.stats().hellos_refused;
+  closing_ = true;
+  assembler_.clear();
+  asio::error_code ignored;
+  if (reading_) socket_.cancel(ignored);  // nothing more is read; the handler pumps
+}
+
+void Connection::answer_v2(const std::byte* frame) {
+  RequestInputs in;
+  double sender_time = 0.0;
+  decode_v2_request(frame, hello_.timestamps, in, sender_time);
+  const RequestInputs raw = in;
+  std::uint8_t status = server_.options().model_unfinished ? kStatusUnfinished : kStatusOk;
+  const SanitizerCounts before = sanitizer_.counts();
+  sanitizer_.apply(in);
+  if (sanitizer_.counts().clamped != before.clamped) status |= kStatusClamped;
+  if (sanitizer_.counts().replaced != before.replaced) status |= kStatusNotFinite;
+  double t = std::chrono::duration<double>(last_request_.time_since_epoch()).count();
+  if (hello_.timestamps) {
+    // A non-finite time repeats the last one: the filter counts it as its last interval.
+    if (std::isfinite(sender_time)) {
+      last_sender_time_ = sender_time;
+    } else {
+      status |= kStatusNotFinite;
+    }
+    t = last_sender_time_;
+  }
+  const std::uint64_t held = stream_.non_finite_outputs();
+  stream_.predict(in.data(), angles_.data(), t);
+  if (stream_.non_finite_outputs() != held) status |= kStatusReplyHeld;
+  encode_v2_reply(status, angles_, out_.data() + out_end_);
+  if (recorder_) record(raw, sender_time, status);
 }
 
 void Connection::flush() {
@@ -436,7 +637,7 @@ void Connection::on_received(std::size_t n) {
   const std::size_t partial_before = assembler_.partial_bytes();
   assembler_.commit(n);
   const Clock::time_point now = Clock::now();
-  if (partial_before + n >= kRequestBytes) {
+  if (partial_before + n >= assembler_.frame_bytes()) {
     // At least one frame completed; any bytes left over began the next frame in this read.
     last_request_ = frame_started_ = now;
     completed_any_ = true;
@@ -493,6 +694,13 @@ ServerStats run_server(const Predictor& predictor, const ServerOptions& options,
   // Per-connection allocations are caught where they happen (that client is dropped); this turns
   // a failure anywhere else into one line instead of a bare "std::bad_alloc".
   try {
+    if (!options.record_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(utf8_path(options.record_dir), ec);
+      if (ec) throw std::runtime_error("--record " + options.record_dir + ": cannot create the directory (" + ec.message() + ")");
+      const std::string why = directory_write_error(options.record_dir);
+      if (!why.empty()) throw std::runtime_error("--record " + options.record_dir + ": cannot write files there (" + why + ")");
+    }
     Server server(predictor, options);
     const std::string address = server.listen();
     on_ready(address);

@@ -12,6 +12,7 @@
 #include <functional>
 #include <string>
 
+#include "handretarget/serve/hello.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
 
@@ -45,6 +46,11 @@ struct ServerOptions {
   // What each connection's stream does to a reply after the model (--smooth, --mirror); off by
   // default, so existing clients see no change.
   PoseFilterOptions filters;
+  // The model is an unfinished training run's checkpoint (served with --allow-incomplete): v2
+  // replies and hellos carry kStatusUnfinished.
+  bool model_unfinished = false;
+  // serve --record DIR: each connection's requests and replies in DIR (recorder.h); empty: off.
+  std::string record_dir;
 };
 
 // Throws std::invalid_argument naming the option (as its command-line flag) and the accepted
@@ -62,6 +68,10 @@ struct ServerStats {
   std::uint64_t stalled = 0;        // a frame not completed within frame_timeout
   std::uint64_t send_timeouts = 0;
   std::uint64_t errors = 0;         // connections ended by a socket error (reset, ...)
+  std::uint64_t v2 = 0;             // connections whose hello was accepted (protocol v2)
+  std::uint64_t hellos_refused = 0; // bad hellos (and hellos after frames): error message, then closed
+  std::uint64_t recordings = 0;     // files written by --record
+  std::uint64_t record_errors = 0;  // recordings stopped by a failed create or write (warned on stderr)
   SanitizerCounts inputs;
 };
 

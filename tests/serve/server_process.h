@@ -225,6 +225,14 @@ class TestClient {
       if (k > 0 && discarded) *discarded += static_cast<std::size_t>(k);
     }
   }
+  // Half-close: the peer reads EOF; this side can still read.
+  void shutdown_send() {
+#ifdef _WIN32
+    ::shutdown(fd_, SD_SEND);
+#else
+    ::shutdown(fd_, SHUT_WR);
+#endif
+  }
   // Abortive close: SO_LINGER {1, 0} makes close() send a RST.
   void reset() {
     linger l{1, 0};

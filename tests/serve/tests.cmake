@@ -1,6 +1,7 @@
 # tests of the serve layer (protocol, predictor) and of the handretarget-predict server process
 target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/protocol_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/hello_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/predictor_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/alloc_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/glove_inputs_test.cpp
@@ -8,7 +9,9 @@ target_sources(handretarget_tests PRIVATE
 )
 # The server tests run the real binary (support/child_process.h); they need the apps.
 if(TARGET handretarget-predict)
-  target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/server_test.cpp)
+  target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/server_test.cpp
+                                            ${CMAKE_CURRENT_LIST_DIR}/server_v2_test.cpp
+                                            ${CMAKE_CURRENT_LIST_DIR}/server_record_test.cpp)
   if(UNIX)
     target_sources(handretarget_tests PRIVATE ${CMAKE_CURRENT_LIST_DIR}/view_server_test.cpp)
   endif()
