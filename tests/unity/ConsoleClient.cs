@@ -5,6 +5,12 @@
 //       One connection, one request per row of IN.csv (raw inputs, NaN and out-of-range included);
 //       every reply must equal EXP.csv's angles (handretarget-predict csv on IN.csv) bit for bit.
 //       Writes OUT.csv with GloveCsvFormat: the received angles and EXP.csv's (sanitised) inputs.
+//       With --v2 left|right: over protocol v2 (a hello with that side, no other option); the
+//       connection must be v2, the replies the same, and each status byte must say which inputs
+//       were clamped or not finite.
+//   client.exe fallback --expected EXP.csv
+//       Against a v1-only server (a stand-in in this process that answers every 16 bytes with
+//       EXP.csv's first row): a v2 GloveConnection must fall back to v1 and get that row.
 //   client.exe loop --port P --expected EXP.csv
 //       GloveClientLoop, started while no server listens: prints "RETRYING" once a connect has
 //       failed, must connect once the server comes up, print "RESTART-NOW", then survive the server going away and reconnect to the restarted one.
@@ -13,6 +19,8 @@ using System;
 using System.Collections.Generic;
 using System.Globalization;
 using System.IO;
+using System.Net;
+using System.Net.Sockets;
 using System.Text;
 using System.Threading;
 using HandRetarget;
@@ -26,8 +34,10 @@ static class ConsoleClient
             var opts = new Dictionary<string, string>();
             for (int i = 1; i + 1 < args.Length; i += 2) opts[args[i].TrimStart('-')] = args[i + 1];
             if (args.Length < 1) throw new ArgumentException("usage: client.exe check|loop --port P ...");
+            if (args[0] == "fallback") return Fallback(opts["expected"]);
             int port = int.Parse(opts["port"], CultureInfo.InvariantCulture);
-            if (args[0] == "check") return Check(port, opts["inputs"], opts["expected"], opts["log"]);
+            if (args[0] == "check")
+                return Check(port, opts["inputs"], opts["expected"], opts["log"], opts.ContainsKey("v2") ? opts["v2"] : null);
             if (args[0] == "loop") return Loop(port, opts["expected"]);
             throw new ArgumentException("unknown mode " + args[0]);
         }
@@ -89,8 +99,11 @@ static class ConsoleClient
         return true;
     }
 
-    static int Check(int port, string inputsPath, string expectedPath, string logPath)
+    static int Check(int port, string inputsPath, string expectedPath, string logPath, string v2Side)
     {
+        GloveHello hello = null;
+        if (v2Side != null)
+            hello = new GloveHello { Side = v2Side == "left" ? GloveHandSide.Left : GloveHandSide.Right };
         string[] h;
         string fingers = FingersOf(expectedPath);
         List<float[]> raw = ReadColumns(inputsPath, GloveCsvFormat.InputColumns, out h);
@@ -100,12 +113,37 @@ static class ConsoleClient
         int n = GloveCsvFormat.AngleCount(fingers);
         var got = new float[n];
         var log = new StringBuilder(GloveCsvFormat.Header(fingers, true)).Append('\n');
-        using (var c = new GloveConnection("localhost", port, n, 5000))
+        using (var c = new GloveConnection("localhost", port, n, 5000, hello))
         {
             c.Connect();
+            int wantVersion = hello != null ? 2 : 1;
+            if (c.ProtocolVersion != wantVersion)
+            {
+                Console.Error.WriteLine("connected with protocol " + c.ProtocolVersion + ", expected " + wantVersion);
+                return 1;
+            }
+            if (hello != null && !c.ServerSummary.Contains(n + " angles"))
+            {
+                Console.Error.WriteLine("server summary without the angle count: " + c.ServerSummary);
+                return 1;
+            }
             for (int r = 0; r < raw.Count; ++r)
             {
                 c.Request(raw[r], got);
+                if (hello != null)
+                {
+                    byte status = 0;
+                    foreach (float v in raw[r])
+                    {
+                        if (float.IsNaN(v) || float.IsInfinity(v)) status |= GloveProtocol.StatusNotFinite;
+                        else if (v < 0 || v > 1) status |= GloveProtocol.StatusClamped;
+                    }
+                    if (c.LastStatus != status)
+                    {
+                        Console.Error.WriteLine("row " + r + ": status " + c.LastStatus + ", expected " + status);
+                        return 1;
+                    }
+                }
                 int at;
                 if (!SameBits(got, want[r], n, out at))
                 {
@@ -118,8 +156,64 @@ static class ConsoleClient
             }
         }
         File.WriteAllText(logPath, log.ToString(), new UTF8Encoding(false));
-        Console.WriteLine("check: " + raw.Count + " replies of " + n + " angles equal handretarget-predict csv bit for bit; wrote " + logPath);
+        Console.WriteLine("check: " + raw.Count + " replies of " + n + " angles" + (hello != null ? " over protocol v2 (status bytes as expected)" : "") +
+                          " equal handretarget-predict csv bit for bit; wrote " + logPath);
         return 0;
+    }
+
+    // A v1-only server in this process: every 16 bytes get the row's angles, as an old server's would.
+    static int Fallback(string expectedPath)
+    {
+        string[] h;
+        string fingers = FingersOf(expectedPath);
+        int n = GloveCsvFormat.AngleCount(fingers);
+        float[] want = ReadColumns(expectedPath, AngleNames(fingers), out h)[0];
+        var listener = new TcpListener(IPAddress.Loopback, 0);
+        listener.Start();
+        int port = ((IPEndPoint)listener.LocalEndpoint).Port;
+        var replyBytes = new byte[GloveProtocol.ReplyBytes(n)];
+        Buffer.BlockCopy(want, 0, replyBytes, 0, replyBytes.Length);
+        int connections = 0;
+        var server = new Thread(() =>
+        {
+            try
+            {
+                while (true)
+                {
+                    Socket s = listener.AcceptSocket();
+                    Interlocked.Increment(ref connections);
+                    new Thread(() =>
+                    {
+                        var buf = new byte[16];
+                        try
+                        {
+                            while (true)
+                            {
+                                int got = 0;
+                                while (got < 16) { int k = s.Receive(buf, got, 16 - got, SocketFlags.None); if (k == 0) return; got += k; }
+                                s.Send(replyBytes);
+                            }
+                        }
+                        catch (Exception) { }
+                        finally { s.Close(); }
+                    }) { IsBackground = true }.Start();
+                }
+            }
+            catch (Exception) { }
+        }) { IsBackground = true };
+        server.Start();
+        var got2 = new float[n];
+        using (var c = new GloveConnection("127.0.0.1", port, n, 5000, new GloveHello { Side = GloveHandSide.Left, Mirror = true }))
+        {
+            c.Connect();
+            if (c.ProtocolVersion != 1) { Console.Error.WriteLine("fallback: protocol " + c.ProtocolVersion + ", expected 1"); return 1; }
+            c.Request(new float[] { 0.1f, 0.2f, 0.3f, 0.4f }, got2);
+            int at;
+            if (!SameBits(got2, want, n, out at)) { Console.Error.WriteLine("fallback: wrong angle " + at); return 1; }
+        }
+        listener.Stop();
+        Console.WriteLine("fallback: a v2 client against a v1-only server reconnected as v1 (" + connections + " connections) and got its replies");
+        return connections == 2 ? 0 : 1;
     }
 
     static bool WaitFor(Func<bool> cond, int ms)

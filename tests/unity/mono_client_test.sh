@@ -2,7 +2,8 @@
 # Compiles apps/unity's plain C# classes with Mono's mcs into a console client and runs it against
 # a real handretarget-predict server:
 #   1. every reply for known inputs (NaN, Inf and out-of-range ones included) equals
-#      `handretarget-predict csv` on the same inputs, bit for bit;
+#      `handretarget-predict csv` on the same inputs, bit for bit, over protocol v1 and v2 (with the
+#      status bytes the inputs call for), and a v2 client falls back to v1 against a v1-only server;
 #   2. the CSV the client logs with GloveCsvFormat is read by `handretarget-train eval`, which finds
 #      the model's own predictions again (MAE ~ 0: schema, column order and number format agree);
 #   3. GloveClientLoop started with no server retries with back-off, connects when the server
@@ -68,6 +69,10 @@ stop_server() {
 start_server 0 1
 echo "server on port $PORT"
 timeout 60 mono client.exe check --port "$PORT" --inputs inputs.csv --expected expected.csv --log logged.csv
+# Protocol v2 on the same server (a left hand, no other option): the same replies, with status bytes.
+timeout 60 mono client.exe check --port "$PORT" --inputs inputs.csv --expected expected.csv --log logged-v2.csv --v2 left
+# Protocol v2 against a v1-only server: falls back to v1.
+timeout 60 mono client.exe fallback --expected expected.csv
 
 "$TRAIN" eval --model "$MODEL" --data logged.csv --metrics eval.json > eval.out
 mae=$(tr -d ' \n' < eval.json | sed -n 's/.*"mae_deg":\([-0-9.eE+]*\).*/\1/p')

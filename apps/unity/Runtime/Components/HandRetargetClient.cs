@@ -17,6 +17,18 @@ namespace HandRetarget
         public string fingers = "TIMRP";
         [Tooltip("0 = back-to-back requests (as the published client); else least ms between them")]
         public int requestIntervalMs = 0;
+        [Tooltip("Protocol v2: the options below are this hand's own on a shared server; falls back to v1 against an old server")]
+        public bool protocolV2 = true;
+        [Tooltip("Which hand this glove is (v2): named in the server's recordings")]
+        public GloveHandSide side = GloveHandSide.Unspecified;
+        [Tooltip("v2: mirror the model's pose for the other hand")]
+        public bool mirror = false;
+        [Tooltip("v2: One Euro smoothing on the server")]
+        public bool smooth = false;
+        [Tooltip("v2 smoothing: cut-off at rest, Hz (0.001..1000)")]
+        public float minCutoffHz = 4f;
+        [Tooltip("v2 smoothing: Hz per rad/s of joint speed (0..1000)")]
+        public float beta = 3f;
 
         GloveClientLoop loop;
         Thread thread;
@@ -32,7 +44,10 @@ namespace HandRetarget
                 Debug.LogWarning("HandRetargetClient: " + joints.Length + " joints for " + n + " angles; extra angles are ignored");
             angles = new float[n];
             applied = 0;
-            loop = new GloveClientLoop(n) { Host = host, Port = port, RequestIntervalMs = requestIntervalMs };
+            GloveHello hello = null;
+            if (protocolV2)
+                hello = new GloveHello { Side = side, Mirror = mirror, Smooth = smooth, MinCutoffHz = minCutoffHz, Beta = beta };
+            loop = new GloveClientLoop(n) { Host = host, Port = port, RequestIntervalMs = requestIntervalMs, Hello = hello };
             thread = new Thread(() => loop.Run(0)) { IsBackground = true, Name = "HandRetargetClient" };
             thread.Start();
         }
