@@ -8,6 +8,9 @@
 //       With --v2 left|right: over protocol v2 (a hello with that side, no other option); the
 //       connection must be v2, the replies the same, and each status byte must say which inputs
 //       were clamped or not finite.
+//   client.exe recording --file REC.csv --inputs IN.csv
+//       GloveRecording (what RecordedGloveInput plays) reads a `serve --record` file: one row per
+//       row of IN.csv, the inputs as sent (NaN and Infinity included), times non-decreasing.
 //   client.exe fallback --expected EXP.csv
 //       Against a v1-only server (a stand-in in this process that answers every 16 bytes with
 //       EXP.csv's first row): a v2 GloveConnection must fall back to v1 and get that row.
@@ -35,6 +38,7 @@ static class ConsoleClient
             for (int i = 1; i + 1 < args.Length; i += 2) opts[args[i].TrimStart('-')] = args[i + 1];
             if (args.Length < 1) throw new ArgumentException("usage: client.exe check|loop --port P ...");
             if (args[0] == "fallback") return Fallback(opts["expected"]);
+            if (args[0] == "recording") return Recording(opts["file"], opts["inputs"]);
             int port = int.Parse(opts["port"], CultureInfo.InvariantCulture);
             if (args[0] == "check")
                 return Check(port, opts["inputs"], opts["expected"], opts["log"], opts.ContainsKey("v2") ? opts["v2"] : null);
@@ -158,6 +162,24 @@ static class ConsoleClient
         File.WriteAllText(logPath, log.ToString(), new UTF8Encoding(false));
         Console.WriteLine("check: " + raw.Count + " replies of " + n + " angles" + (hello != null ? " over protocol v2 (status bytes as expected)" : "") +
                           " equal handretarget-predict csv bit for bit; wrote " + logPath);
+        return 0;
+    }
+
+    static int Recording(string file, string inputsPath)
+    {
+        string[] h;
+        List<float[]> raw = ReadColumns(inputsPath, GloveCsvFormat.InputColumns, out h);
+        GloveRecording rec = GloveRecording.Load(file);
+        if (rec.RowCount != raw.Count) { Console.Error.WriteLine("recording: " + rec.RowCount + " rows, sent " + raw.Count); return 1; }
+        var got = new float[4];
+        for (int r = 0; r < raw.Count; ++r)
+        {
+            rec.GetInputs(r, got);
+            int at;
+            if (!SameBits(got, raw[r], 4, out at)) { Console.Error.WriteLine("recording: row " + r + " input " + at + " differs"); return 1; }
+            if (r > 0 && rec.TimeOf(r) < rec.TimeOf(r - 1)) { Console.Error.WriteLine("recording: time goes back at row " + r); return 1; }
+        }
+        Console.WriteLine("recording: GloveRecording reads " + Path.GetFileName(file) + ": " + rec.RowCount + " rows, inputs as sent");
         return 0;
     }
 

@@ -4,6 +4,7 @@
 #   1. every reply for known inputs (NaN, Inf and out-of-range ones included) equals
 #      `handretarget-predict csv` on the same inputs, bit for bit, over protocol v1 and v2 (with the
 #      status bytes the inputs call for), and a v2 client falls back to v1 against a v1-only server;
+#      the server's --record files of those connections read back with GloveRecording;
 #   2. the CSV the client logs with GloveCsvFormat is read by `handretarget-train eval`, which finds
 #      the model's own predictions again (MAE ~ 0: schema, column order and number format agree);
 #   3. GloveClientLoop started with no server retries with back-off, connects when the server
@@ -27,7 +28,7 @@ cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; }
 trap cleanup EXIT
 
 RUNTIME="$SRC/apps/unity/Runtime"
-mcs -warn:4 -warnaserror -out:client.exe "$RUNTIME/GloveProtocolClient.cs" "$RUNTIME/GloveCsvFormat.cs" \
+mcs -warn:4 -warnaserror -out:client.exe "$RUNTIME/GloveProtocolClient.cs" "$RUNTIME/GloveCsvFormat.cs" "$RUNTIME/GloveRecording.cs" \
   "$SRC/tests/unity/ConsoleClient.cs"
 # System.Numerics(.Vectors): Vector4, used by the in-process model runtime (HandRetargetNetwork.cs).
 mcs -warn:4 -warnaserror -target:library -r:System.Numerics.dll -r:System.Numerics.Vectors.dll -out:unity-scripts.dll \
@@ -48,7 +49,7 @@ echo "compiled client.exe and the MonoBehaviours"
 # Starts a server (port $1, 0 = any) in the background; sets SERVER_PID and PORT.
 start_server() {
   : > "server$2.out"
-  "$PREDICT" serve --model "$MODEL" --port "$1" > "server$2.out" 2> "server$2.err" &
+  "$PREDICT" serve --model "$MODEL" --port "$1" ${RECORD:+--record "$RECORD"} > "server$2.out" 2> "server$2.err" &
   SERVER_PID=$!
   pids+=("$SERVER_PID")
   for _ in $(seq 600); do
@@ -66,13 +67,21 @@ stop_server() {
   wait "$SERVER_PID" || { echo "server exited non-zero after SIGTERM"; exit 1; }
 }
 
-start_server 0 1
-echo "server on port $PORT"
+RECORD="$WORK/sessions" start_server 0 1
+echo "server on port $PORT, recording to $WORK/sessions"
 timeout 60 mono client.exe check --port "$PORT" --inputs inputs.csv --expected expected.csv --log logged.csv
 # Protocol v2 on the same server (a left hand, no other option): the same replies, with status bytes.
 timeout 60 mono client.exe check --port "$PORT" --inputs inputs.csv --expected expected.csv --log logged-v2.csv --v2 left
 # Protocol v2 against a v1-only server: falls back to v1.
 timeout 60 mono client.exe fallback --expected expected.csv
+# The server's recordings of those two connections (v1: side unspecified; v2: left) read back with
+# GloveRecording, what RecordedGloveInput plays. They are complete once the server has stopped.
+kill -TERM "$SERVER_PID"; wait "$SERVER_PID" || { echo "server exited non-zero after SIGTERM"; exit 1; }
+start_server "$PORT" 1b
+for side in unspecified left; do
+  rec=$(ls "$WORK"/sessions/*-"$side"-*.csv)
+  timeout 60 mono client.exe recording --file "$rec" --inputs inputs.csv
+done
 
 "$TRAIN" eval --model "$MODEL" --data logged.csv --metrics eval.json > eval.out
 mae=$(tr -d ' \n' < eval.json | sed -n 's/.*"mae_deg":\([-0-9.eE+]*\).*/\1/p')
