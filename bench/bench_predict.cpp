@@ -1,6 +1,10 @@
 // Single-sample prediction latency (RELIABILITY.md S16): the Predictor's hot path and the
 // server's per-request work without sockets. Models are the published FCNN shape trained for
 // one epoch on synthetic data (latency does not depend on how well a model is trained).
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <utility>
@@ -11,10 +15,12 @@
 #include "handretarget/data/encoding.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/models/inference.h"
+#include "handretarget/serve/hello.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/trainer.h"
+#include "predict/recorder.h"
 
 namespace hr = handretarget;
 
@@ -74,6 +80,72 @@ void BM_ServerFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ServerFrame);
+
+// The same with protocol v2 framing (a 24-byte timed request, the status byte from the
+// sanitiser's counts and the stream's reply guard, a 4-byte reply header): what v2 adds per
+// request over BM_ServerFrame.
+void BM_ServerFrameV2(benchmark::State& state) {
+  const hr::Predictor& p = published_fcnn(1, 5);
+  hr::Predictor::Stream s = p.make_stream();
+  hr::FrameAssembler assembler;
+  assembler.set_frame_bytes(hr::kTimedRequestBytes);
+  hr::InputSanitizer sanitizer;
+  std::vector<float> angles(static_cast<std::size_t>(p.n_angles()));
+  std::vector<std::byte> reply(hr::v2_reply_bytes(p.n_angles()));
+  std::byte req[hr::kTimedRequestBytes];
+  double t = 0.0;
+  for (auto _ : state) {
+    hr::encode_v2_request({0.2f, 0.4f, 0.6f, 0.8f}, true, t += 0.05, req);
+    assembler.feed(req);
+    while (const std::byte* f = assembler.next_frame()) {
+      if (hr::is_hello_magic(f)) state.SkipWithError("hello magic");
+      hr::RequestInputs in;
+      double sender = 0.0;
+      hr::decode_v2_request(f, true, in, sender);
+      const hr::SanitizerCounts before = sanitizer.counts();
+      sanitizer.apply(in);
+      std::uint8_t status = 0;
+      if (sanitizer.counts().clamped != before.clamped) status |= hr::kStatusClamped;
+      if (sanitizer.counts().replaced != before.replaced) status |= hr::kStatusNotFinite;
+      const std::uint64_t held = s.non_finite_outputs();
+      s.predict(in.data(), angles.data(), sender);
+      if (s.non_finite_outputs() != held) status |= hr::kStatusReplyHeld;
+      hr::encode_v2_reply(status, angles, reply.data());
+    }
+    benchmark::DoNotOptimize(reply.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ServerFrameV2);
+
+// serve --record's cost per request: one row (arrival time, 45 reply angles, 4 inputs, sender
+// time, status) formatted into the connection's buffer, and its share of the 64 KiB writes to
+// the file (in the system's temporary directory).
+void BM_RecordRow(benchmark::State& state) {
+  const hr::Predictor& p = published_fcnn(1, 5);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("handretarget-bench-record-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::vector<float> angles(static_cast<std::size_t>(p.n_angles()));
+  hr::Predictor::Stream s = p.make_stream();
+  const float in[4] = {0.2f, 0.4f, 0.6f, 0.8f};
+  s.predict(in, angles.data());
+  hr::HelloOptions o;
+  o.side = hr::HandSide::kLeft;
+  o.timestamps = true;
+  {
+    hr::app::SessionRecorder rec(dir.string(), std::chrono::system_clock::now(), 1, 2, o, p.layout(), p.summary());
+    double t = 0.0;
+    for (auto _ : state) {
+      t += 0.0111;
+      rec.row(t, t - 0.0005, {0.2f, 0.4f, 0.6f, 0.8f}, 0, angles);
+    }
+    rec.flush();
+    state.SetBytesProcessed(static_cast<std::int64_t>(std::filesystem::file_size(rec.path())));
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_RecordRow);
 
 void BM_PredictBatch(benchmark::State& state) {
   const hr::Predictor& p = published_fcnn(1, 5);
