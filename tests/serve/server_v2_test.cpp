@@ -7,6 +7,8 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <map>
 #include <latch>
 #include <limits>
 #include <memory>
@@ -17,6 +19,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "handretarget/core/file_io.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/serve/glove_inputs.h"
@@ -357,7 +360,10 @@ double env_number(const char* name, double fallback) {
 TEST_CASE("v2: v1 and v2, left and right connections at once: every reply is its own connection's", "[serve][server][v2]") {
   const double seconds = env_number("HANDRETARGET_MIXED_LOAD_S", 2.0);
   const int clients = static_cast<int>(env_number("HANDRETARGET_MIXED_LOAD_CLIENTS", 64));
-  ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--max-clients", std::to_string(clients + 4)});
+  ScratchDir dir("v2-mixed");
+  const std::string rec_dir = dir / "sessions";
+  ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--max-clients", std::to_string(clients + 4),
+                   "--record", rec_dir});
   REQUIRE(s.wait_ready() > 0);
   std::vector<std::string> failures(static_cast<std::size_t>(clients));
   std::vector<long> counts(static_cast<std::size_t>(clients), 0);
@@ -442,4 +448,27 @@ TEST_CASE("v2: v1 and v2, left and right connections at once: every reply is its
                << " KiB until the end");
   // Memory flat: the connections' buffers are allocated at connect time, nothing per request.
   if (rss_running > 0) CHECK(rss_max - rss_running < 1024);
+  // Recordings complete: once the server has stopped, one file per connection with one row per
+  // request, and the sides its hellos named (v1: unspecified).
+  s.stop();
+  REQUIRE(s.wait_exit(20.0) == 0);
+  std::vector<long> recorded, sent(counts);
+  std::map<std::string, int> sides;
+  for (const auto& e : std::filesystem::directory_iterator(rec_dir)) {
+    if (e.path().extension() != ".csv") continue;
+    const std::string text = read_file(e.path().string());
+    recorded.push_back(static_cast<long>(std::count(text.begin(), text.end(), '\n')) - 1);
+    const std::string stem = e.path().stem().string();
+    for (const char* side : {"-left-", "-right-", "-unspecified-"}) {
+      if (stem.find(side) != std::string::npos) ++sides[side];
+    }
+  }
+  std::sort(recorded.begin(), recorded.end());
+  std::sort(sent.begin(), sent.end());
+  CHECK(recorded == sent);
+  int v1 = 0, left = 0, right = 0;
+  for (int k = 0; k < clients; ++k) ++(k % 2 != 0 ? v1 : (k / 2) % 2 == 0 ? left : right);
+  CHECK(sides["-unspecified-"] == v1);
+  CHECK(sides["-left-"] == left);
+  CHECK(sides["-right-"] == right);
 }
