@@ -306,8 +306,10 @@ int main(int argc, char** argv) {
   CLI::App* serve = hr::cli::add_command(
       app, "serve", "serve the glove protocol over TCP",
       "The protocol (docs/wire-protocol.md): 16-byte requests of 4 little-endian float32, replies of n_angles\n"
-      "little-endian float32 degrees. SIGINT/SIGTERM/SIGHUP drain and exit 0. A model whose training did not finish\n"
-      "(\"complete\": false) is refused without --allow-incomplete.");
+      "little-endian float32 degrees. A connection that begins with a protocol v2 hello sets its own side, mirroring,\n"
+      "smoothing and timestamps (--smooth/--mirror are the defaults of the others) and gets replies with a status\n"
+      "byte. SIGINT/SIGTERM/SIGHUP drain and exit 0. A model whose training did not finish (\"complete\": false) is\n"
+      "refused without --allow-incomplete.");
   define_serve(*serve, serve_args);
   CLI::App* csv = hr::cli::add_command(
       app, "csv", "predict every row of a glove CSV file",

@@ -53,7 +53,7 @@ std::string session_stem(std::chrono::system_clock::time_point start, const char
   const std::time_t secs = static_cast<std::time_t>(ms / 1000);
   std::tm tm{};
 #ifdef _WIN32
-  gmtime_s(&tm, &secs);
+  tm = *std::gmtime(&secs);  // the server's one thread is its only caller
 #else
   gmtime_r(&secs, &tm);
 #endif

@@ -132,7 +132,7 @@ TEST_CASE("serve --record: a file per connection with inputs, times, replies; ki
   std::vector<std::vector<float>> v1_replies, v2_replies;
   std::vector<RequestInputs> sent;
   std::vector<TestClock::time_point> answered;
-  const auto stop_at = after_s(1.6);
+  const auto stop_at = after_s(2.0);
   for (int i = 0; TestClock::now() < stop_at; ++i) {
     const RequestInputs in{0.001f * static_cast<float>(i % 1000), 0.5f, i % 7 == 0 ? 1.5f : 0.25f, 0.75f};
     sent.push_back(in);
