@@ -284,6 +284,21 @@ TEST_CASE("replay: plays a log at its timestamps to a server, --check agrees wit
   INFO(out4);
   CHECK(st4 == 1);
   CHECK_THAT(out4, Catch::Contains("check: FAILED"));
+  // Without a TimeStamp column the rows are 0.05 s apart (the logger's 20 Hz): 10 rows take 0.45 s.
+  const std::string bare = dir / "bare.csv";
+  {
+    std::string text = "ThumbClosure,IndexClosure,MiddleClosure,ThumbAbduction\n";
+    for (int r = 0; r < 10; ++r) text += std::to_string(0.1 * r) + ",0.5,0.25,0.75\n";
+    write_file_atomically(bare, text);
+  }
+  const auto t1 = TestClock::now();
+  const auto [st6, out6] = run({"replay", "--in", bare, "--port", port, "--smooth", "1,0", "--out", dir / "bare-replies.csv",
+                                "--check", "--model", model_file()});
+  const double took_bare = std::chrono::duration<double>(TestClock::now() - t1).count();
+  INFO(out6);
+  CHECK(st6 == 0);
+  CHECK_THAT(out6, Catch::Contains("replayed 10 rows") && Catch::Contains("check: every reply equals csv"));
+  CHECK(took_bare > 0.45 * 0.9);
   // A server that speaks only v1 is named as such: here, nothing listens, so the connect fails.
   const auto [st5, out5] = run({"replay", "--in", log, "--port", "1", "--out", dir / "r5.csv"});
   CHECK(st5 != 0);
