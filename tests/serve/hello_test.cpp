@@ -70,7 +70,7 @@ TEST_CASE("hello: hand-written bytes parse to their options", "[serve][protocol]
   CHECK(parse_hello(longer).state == HelloState::kAccepted);
 }
 
-TEST_CASE("hello: plain options (all off) round-trip; every prefix needs more", "[serve][protocol][hello]") {
+TEST_CASE("hello: plain options (all off) round-trip, and every shorter prefix needs more", "[serve][protocol][hello]") {
   HelloOptions o;
   o.side = HandSide::kRight;
   const auto b = hello_bytes(o);

@@ -113,7 +113,7 @@ std::pair<int, std::string> run(const std::vector<std::string>& args) {
 }  // namespace
 
 #ifndef _WIN32
-TEST_CASE("serve --record: a file per connection with inputs, times, replies; kill -9 loses at most the last second",
+TEST_CASE("serve --record: a file per connection with inputs, times and replies, kill -9 loses at most the last second",
           "[serve][server][record]") {
   ScratchDir dir("record");
   const std::string rec_dir = dir / "sessions";

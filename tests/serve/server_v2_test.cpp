@@ -250,7 +250,7 @@ TEST_CASE("v2: an unfinished model's hello and replies carry the unfinished stat
   CHECK(plain == a);
 }
 
-TEST_CASE("v2: bad hellos get an error naming the field, then close; everyone else is served", "[serve][server][v2]") {
+TEST_CASE("v2: bad hellos get an error naming the field and are closed, everyone else is served", "[serve][server][v2]") {
   ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--frame-timeout", "0.5"});
   REQUIRE(s.wait_ready() > 0);
   TestClient v1(s.port());
