@@ -28,3 +28,7 @@ fi
 # The Unity package's checks: Ajv validates package.json and the .asmdef files
 # (tests/unity-package/check_package.mjs), pinned by tests/unity-package/package-lock.json.
 (cd "$(dirname "$0")/../tests/unity-package" && npm ci --no-audit --no-fund --loglevel=error)
+# tests/rigs: Ajv for the rig files' schema (tests/rigs/check_rigs.mjs) and the WebXR input
+# profiles' generic hand, whose left.glb / right.glb the webxr-generic-hand rigs are read from
+# (rig --from; tests/rig/rig_test.cpp compares), pinned by tests/rigs/package-lock.json.
+(cd "$(dirname "$0")/../tests/rigs" && npm ci --no-audit --no-fund --loglevel=error)

@@ -42,7 +42,7 @@ target_compile_definitions(handretarget_tests PRIVATE
 catch_discover_tests(handretarget_tests
   PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
-foreach(extra apps package unity onnx layering viewer scripts windows)
+foreach(extra apps package unity onnx layering viewer scripts windows rigs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${extra}/tests.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${extra}/tests.cmake)
   endif()

@@ -17,7 +17,7 @@ else()
   set(HANDRETARGET_SERVER_PLATFORM platform_posix.cpp)
 endif()
 
-add_executable(handretarget-predict main.cpp server.cpp view.cpp page_server.cpp ${HANDRETARGET_SERVER_PLATFORM}
+add_executable(handretarget-predict main.cpp server.cpp view.cpp page_server.cpp rig_commands.cpp ${HANDRETARGET_SERVER_PLATFORM}
                ${PROJECT_SOURCE_DIR}/apps/common/utf8_args.cpp)
 target_include_directories(handretarget-predict PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_link_libraries(handretarget-predict PRIVATE handretarget::handretarget handretarget_warnings

@@ -1,9 +1,11 @@
 // handretarget-predict: serve a trained model over TCP, predict a CSV file, describe a model,
-// export it to ONNX or write a 3D viewer page (view.cpp).
+// export it to ONNX, write a 3D viewer page (view.cpp), or drive another hand's rig (retarget,
+// rig: rig_commands.cpp).
 // Thin: parses flags, calls the library (and server.h for the socket loop). Errors end in one
 // line on stderr and a non-zero exit.
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "common/cli.h"
@@ -17,6 +19,7 @@
 #include "handretarget/serve/glove_inputs.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
+#include "rig_commands.h"
 #include "server.h"
 #include "view.h"
 
@@ -33,6 +36,8 @@ struct CsvArgs {
   std::string model, in, out;
   bool allow_incomplete = false;
   hr::PoseFilterOptions filters;
+  hr::app::RigOptions rig;
+  std::string poses;
 };
 struct ExportArgs {
   std::string model, out;
@@ -84,9 +89,19 @@ int run_csv(const CsvArgs& a) {
   const std::string& model = a.model;
   const std::string& in = a.in;
   const std::string& out = a.out;
-  hr::require_distinct_outputs({{"--model", model}, {"--in", in}}, {{"--out", out}});
-  hr::check_output_file({"--out", out});
+  if (a.rig.rig.empty() != a.poses.empty()) throw hr::cli::UsageError("csv: --rig and --poses go together");
+  if (!a.rig.rig.empty() && a.filters.mirror) {
+    throw hr::cli::UsageError("csv: --mirror with --rig would mirror twice; the rig's --side mirrors a right hand");
+  }
+  std::vector<hr::PathArg> inputs = {{"--model", model}, {"--in", in}};
+  std::vector<hr::PathArg> outputs = {{"--out", out}};
+  if (!a.poses.empty()) outputs.push_back({"--poses", a.poses});
+  if (const std::string f = hr::app::rig_file_of(a.rig); !f.empty()) inputs.push_back({"--rig", f});
+  hr::require_distinct_outputs(inputs, outputs);
+  for (const hr::PathArg& o : outputs) hr::check_output_file(o);
   const hr::Predictor predictor = load_predictor(model, a.allow_incomplete);
+  std::optional<hr::Rig> rig;
+  if (!a.rig.rig.empty()) rig = hr::app::resolve_rig_option(a.rig);
   hr::GloveInputs g = hr::read_glove_inputs(in);
   // The server's input policy, so a file and a live stream give the same angles.
   hr::InputSanitizer sanitizer;
@@ -100,6 +115,11 @@ int run_csv(const CsvArgs& a) {
   hr::write_recording(out, rec);
   std::printf("predicted %ld rows with %s; wrote %s", static_cast<long>(rec.angles.rows()), predictor.summary().c_str(),
               out.c_str());
+  if (rig) {
+    const hr::RigApplier applier(*rig, rec.layout);
+    hr::write_file_atomically(a.poses, hr::rig_poses_csv(applier, rec.angles, hr::app::pose_form(a.rig)));
+    std::printf("; %s poses (%s hand) in %s", rig->name.c_str(), hr::side_name(rig->side), a.poses.c_str());
+  }
   const auto& c = sanitizer.counts();
   if (c.clamped + c.replaced > 0) {
     std::printf(" (inputs: %llu clamped to [0, 1], %llu non-finite replaced)",
@@ -267,6 +287,9 @@ void define_csv(CLI::App& cmd, CsvArgs& a) {
   cmd.add_flag("--allow-incomplete", a.allow_incomplete,
                "use a model whose training did not finish (a MODEL.partial checkpoint)");
   define_filters(cmd, a.filters, "the TimeStamp column, or 0.05 s apart (the logger's 20 Hz) without one");
+  hr::app::define_rig_options(cmd, a.rig, false);
+  cmd.add_option("--poses", a.poses, "with --rig: the predicted poses on the rig (the POSES.csv of retarget)")
+      ->type_name("POSES.csv");
 }
 
 void define_export(CLI::App& cmd, ExportArgs& a) {
@@ -320,6 +343,20 @@ int main(int argc, char** argv) {
       "DIR/index.html opens from file:// and needs nothing from the network (docs/viewer.md). DIR must be\n"
       "missing, empty or made by an earlier `view`; the page's files are replaced, nothing else is touched.");
   hr::app::define_view(*view, view_args);
+  hr::app::RetargetArgs retarget_args;
+  CLI::App* retarget = hr::cli::add_command(
+      app, "retarget", "apply a hand rig (OpenXR, XR Hands, WebXR hand, VRM, a rig file) to angle rows",
+      "Each row's joint angles become the rig's joint poses (docs/rigs.md): POSES.csv has a frame column, then per\n"
+      "joint <joint>.px,.py,.pz,.qx,.qy,.qz,.qw relative to the rig's root in its own units and handedness (unit\n"
+      "quaternions, qw >= 0); with --local, <joint>.qx,.qy,.qz,.qw relative to each joint's parent.");
+  hr::app::define_retarget(*retarget, retarget_args);
+  hr::app::RigArgs rig_args;
+  CLI::App* rig = hr::cli::add_command(
+      app, "rig", "write a rig file: from a skinned glTF/GLB/VRM hand, or a standard joint set",
+      "--from reads the skin's hand bones (VRM humanoid, else WebXR, Mixamo, Rigify or Unity-style names) and\n"
+      "refuses naming the bones it could not place; --standard places openxr, xr-hands or vrm1 joints on our\n"
+      "skeleton's flat open hand (docs/rigs.md).");
+  hr::app::define_rig(*rig, rig_args);
 
   app.footer("What each command refuses and what a crash can leave: docs/reliability.md.");
   const std::string first = argc > 1 ? argv[1] : "";
@@ -332,6 +369,8 @@ int main(int argc, char** argv) {
     if (*serve) return run_serve(serve_args);
     if (*csv) return run_csv(csv_args);
     if (*exp) return run_export(export_args);
+    if (*retarget) return hr::app::run_retarget(retarget_args);
+    if (*rig) return hr::app::run_rig(rig_args);
     if (*view) {
       return hr::app::run_view(view_args, [&](const std::string& bytes) {
         return load_predictor(view_args.model, view_args.allow_incomplete, bytes);

@@ -67,12 +67,7 @@ std::vector<int> skeleton_fingers(const HandLayout& layout) {
   return out;
 }
 
-HandPose forward_kinematics(const HandSkeleton& s, const HandLayout& layout, const Eigen::VectorXd& angles_deg) {
-  if (angles_deg.size() != layout.n_angles()) {
-    throw_shape_error("forward_kinematics", "angles", Shape{1, angles_deg.size()}, "layout",
-                      Shape{1, layout.n_angles()}, "one row of the layout's angle columns");
-  }
-  // Where each skeleton finger's 9 angles start in the row, -1 when the layout lacks it.
+std::array<int, kSkeletonFingers> skeleton_angle_sources(const HandLayout& layout) {
   std::array<int, kSkeletonFingers> source{-1, -1, -1, -1, -1};
   const std::vector<int> fingers = skeleton_fingers(layout);
   for (std::size_t i = 0; i < fingers.size(); ++i) {
@@ -88,6 +83,15 @@ HandPose forward_kinematics(const HandSkeleton& s, const HandLayout& layout, con
       }
     }
   }
+  return source;
+}
+
+HandPose forward_kinematics(const HandSkeleton& s, const HandLayout& layout, const Eigen::VectorXd& angles_deg) {
+  if (angles_deg.size() != layout.n_angles()) {
+    throw_shape_error("forward_kinematics", "angles", Shape{1, angles_deg.size()}, "layout",
+                      Shape{1, layout.n_angles()}, "one row of the layout's angle columns");
+  }
+  const std::array<int, kSkeletonFingers> source = skeleton_angle_sources(layout);
   HandPose pose;
   for (int f = 0; f < kSkeletonFingers; ++f) {
     Eigen::Vector3d p = s.knuckle_mm[f];

@@ -63,6 +63,11 @@ struct HandPose {
 // Index in TIMRP of each layout finger, e.g. "TIM" -> {0, 1, 2}, "IM" -> {1, 2}.
 std::vector<int> skeleton_fingers(const HandLayout& layout);
 
+// Where each skeleton finger's (T, I, M, R, P) 9 angles start in a row of the layout's columns:
+// the finger's own, else (middle, ring, pinky) the nearest present one of those three, middle
+// first; -1 (straight, the identity rotation) when there is none.
+std::array<int, kSkeletonFingers> skeleton_angle_sources(const HandLayout& layout);
+
 // angles_deg: layout.n_angles() degrees in the layout's column order. ShapeError otherwise.
 HandPose forward_kinematics(const HandSkeleton& s, const HandLayout& layout, const Eigen::VectorXd& angles_deg);
 
