@@ -2,6 +2,7 @@
 add_executable(handretarget_bench
   bench_memory.cpp
   bench_predict.cpp
+  bench_rig.cpp
   bench_train.cpp
 )
 target_link_libraries(handretarget_bench PRIVATE handretarget::handretarget benchmark::benchmark

@@ -302,13 +302,20 @@ Rig rig_from_json(const nlohmann::json& j, const std::string& name) {
     jr.finish();
     rig.joints.push_back(std::move(jt));
   }
+  // Names first: a parent named twice would otherwise resolve to either.
+  for (std::size_t i = 0; i < rig.joints.size(); ++i) {
+    for (std::size_t k = 0; k < i; ++k) {
+      if (rig.joints[k].name == rig.joints[i].name) {
+        fail(joint_where(name, rig.joints[i].name, i), "the name is also joints[" + std::to_string(k) + "]'s");
+      }
+    }
+  }
   for (std::size_t i = 0; i < rig.joints.size(); ++i) {
     if (parents[i].empty()) continue;
     int p = -1;
     for (std::size_t k = 0; k < rig.joints.size(); ++k) {
       if (rig.joints[k].name == parents[i]) p = static_cast<int>(k);
     }
-    // A duplicate name is reported by finish_rig; here the first match would do.
     if (p < 0) fail(joint_where(name, rig.joints[i].name, i), "parent '" + parents[i] + "' is not a joint of the rig");
     if (p == static_cast<int>(i)) fail(joint_where(name, rig.joints[i].name, i), "is its own parent");
     rig.joints[i].parent = p;
