@@ -398,3 +398,100 @@ TEST_CASE("webxr-generic-hand: the shipped rig is what rig --from reads from the
     CHECK((read.back - shipped.back).norm() < 1e-5);
   }
 }
+
+namespace {
+
+// A skinned glTF of the vrm1 rig's bones (a hand under a rotated, scaled armature), its nodes
+// named by `name(finger, bone)` (finger -1: the hand), with an optional VRM humanoid extension.
+nlohmann::json vrm1_as_gltf(const Rig& rig, const std::function<std::string(int, int)>& name, const std::string& ext) {
+  nlohmann::json nodes = nlohmann::json::array();
+  // Node 0: the armature, turned 90 degrees about X, scaled 0.5 and moved.
+  nodes.push_back({{"name", "Armature"}, {"rotation", {0.7071067811865476, 0.0, 0.0, 0.7071067811865476}},
+                   {"scale", {0.5, 0.5, 0.5}}, {"translation", {1.0, 2.0, 3.0}}, {"children", {1}}});
+  nlohmann::json bones_v1 = nlohmann::json::object(), bones_v0 = nlohmann::json::array();
+  const char* const fingers_v1[] = {"Thumb", "Index", "Middle", "Ring", "Little"};
+  const std::string s = side_name(rig.side);
+  for (int i = 0; i < rig.n_joints(); ++i) {
+    const RigJoint& j = rig.joints[static_cast<std::size_t>(i)];
+    const int f = j.source < 0 ? -1 : j.source / 3, k = j.source < 0 ? -1 : j.source % 3;
+    nlohmann::json node = {{"name", name(f, k)},
+                           {"translation", {2.0 * j.translation.x(), 2.0 * j.translation.y(), 2.0 * j.translation.z()}},
+                           {"rotation", {j.rotation.x, j.rotation.y, j.rotation.z, j.rotation.w}}};
+    nlohmann::json children = nlohmann::json::array();
+    for (int c = 0; c < rig.n_joints(); ++c) {
+      if (rig.joints[static_cast<std::size_t>(c)].parent == i) children.push_back(c + 1);
+    }
+    if (!children.empty()) node["children"] = children;
+    nodes.push_back(node);
+    const char* const parts_v1[] = {"Metacarpal", "Proximal", "Distal"};
+    const char* const parts_finger[] = {"Proximal", "Intermediate", "Distal"};
+    const char* const parts_v0_thumb[] = {"Proximal", "Intermediate", "Distal"};
+    const std::string v1 = f < 0 ? s + "Hand" : s + fingers_v1[f] + (f == 0 ? parts_v1[k] : parts_finger[k]);
+    const std::string v0 = f < 0 ? s + "Hand" : s + fingers_v1[f] + (f == 0 ? parts_v0_thumb[k] : parts_finger[k]);
+    bones_v1[v1] = {{"node", i + 1}};
+    bones_v0.push_back({{"bone", v0}, {"node", i + 1}});
+  }
+  nlohmann::json skin_joints = nlohmann::json::array();
+  for (int i = 0; i < rig.n_joints(); ++i) skin_joints.push_back(i + 1);
+  nlohmann::json g = {{"asset", {{"version", "2.0"}}}, {"nodes", nodes}, {"skins", {{{"joints", skin_joints}}}}};
+  if (ext == "VRMC_vrm") g["extensions"]["VRMC_vrm"]["humanoid"]["humanBones"] = bones_v1;
+  if (ext == "VRM") g["extensions"]["VRM"]["humanoid"]["humanBones"] = bones_v0;
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("rig --from places the bones of VRM 1.0 and 0.x humanoids and of Mixamo, Rigify and Unity-style names",
+          "[rig]") {
+  for (HandSide side : kSides) {
+    const Rig vrm = standard_rig("vrm1", side, HandSkeleton::adult());
+    const bool left = side == HandSide::kLeft;
+    const std::string L = left ? "Left" : "Right", l = left ? "L" : "R";
+    const char* const mixamo[] = {"Thumb", "Index", "Middle", "Ring", "Pinky"};
+    const char* const rigify[] = {"thumb", "f_index", "f_middle", "f_ring", "f_pinky"};
+    const char* const unity[] = {"Thumb", "Index", "Middle", "Ring", "Little"};
+    const char* const unity_parts[] = {"Proximal", "Intermediate", "Distal"};
+    struct Case {
+      const char* what;
+      std::function<std::string(int, int)> name;
+      std::string ext;
+      const char* method;
+    };
+    const std::vector<Case> cases = {
+        {"VRM 1.0", [](int f, int k) { return "J_Bip_" + std::to_string(f) + "_" + std::to_string(k); }, "VRMC_vrm",
+         "VRM 1.0"},
+        {"VRM 0.x", [](int f, int k) { return "bone" + std::to_string(f) + std::to_string(k); }, "VRM", "VRM 0.x"},
+        {"Mixamo",
+         [&](int f, int k) {
+           return f < 0 ? "mixamorig:" + L + "Hand" : "mixamorig:" + L + "Hand" + mixamo[f] + std::to_string(k + 1);
+         },
+         "", "Mixamo"},
+        {"Rigify",
+         [&](int f, int k) {
+           return f < 0 ? "DEF-hand." + l : "DEF-" + std::string(rigify[f]) + ".0" + std::to_string(k + 1) + "." + l;
+         },
+         "", "Rigify"},
+        {"Unity-style",
+         [&](int f, int k) { return f < 0 ? L + "Hand" : L + " " + unity[f] + " " + unity_parts[k]; }, "",
+         "Unity-style"},
+    };
+    for (const Case& c : cases) {
+      INFO(c.what << " " << side_name(side));
+      const Rig got = rig_from_gltf(vrm1_as_gltf(vrm, c.name, c.ext), side, "avatar.glb");
+      CHECK_THAT(got.description, Catch::Contains(c.method));
+      REQUIRE(got.n_joints() == vrm.n_joints());
+      for (std::size_t i = 1; i < got.joints.size(); ++i) {
+        INFO(got.joints[i].name);
+        CHECK(got.joints[i].source == vrm.joints[i].source);
+        CHECK(got.joints[i].parent == vrm.joints[i].parent);
+        // World scale 0.5 undoes the doubled translations; the armature's turn is taken out.
+        CHECK((got.joints[i].translation - vrm.joints[i].translation).norm() < 1e-12);
+        CHECK(geodesic_angle_deg(got.joints[i].rotation, vrm.joints[i].rotation) < 1e-9);
+      }
+      // Measured palm axes: within the 4 degrees the middle knuckle sits off the fingers' line.
+      CHECK(rad_to_deg(std::acos(std::min(1.0, got.fingers.dot(vrm.fingers)))) < 5.0);
+      CHECK(rad_to_deg(std::acos(std::min(1.0, got.back.dot(vrm.back)))) < 5.0);
+      CHECK(got.bone_axis == vrm.bone_axis);
+    }
+  }
+}

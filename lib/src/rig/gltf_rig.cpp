@@ -173,6 +173,11 @@ bool read_numbers(const nlohmann::json& node, const char* key, double* out) {
   return true;
 }
 
+// A JSON integer in [0, n).
+bool node_index(const nlohmann::json& v, std::size_t n) {
+  return v.is_number_integer() && v.get<std::int64_t>() >= 0 && static_cast<std::uint64_t>(v.get<std::int64_t>()) < n;
+}
+
 struct NodeTransforms {
   std::vector<Eigen::Matrix4d> local, world;
   std::vector<std::string> names;
@@ -222,7 +227,7 @@ NodeTransforms node_transforms(const nlohmann::json& gltf, const std::string& na
       const nlohmann::json& ch = nd["children"];
       if (!ch.is_array()) throw ConfigError(at + ".children: expected an array");
       for (const auto& c : ch) {
-        if (!c.is_number_unsigned() || c.get<std::uint64_t>() >= n) {
+        if (!node_index(c, n)) {
           throw ConfigError(at + ".children: " + json_excerpt(c) + " is not a node index");
         }
         const auto k = c.get<std::size_t>();
@@ -320,7 +325,7 @@ Rig rig_from_gltf(const nlohmann::json& gltf, HandSide side, const std::string& 
       throw ConfigError(name + ": skins[" + std::to_string(s) + "]: no joints array");
     }
     for (const auto& j : skin["joints"]) {
-      if (!j.is_number_unsigned() || j.get<std::uint64_t>() >= n) {
+      if (!node_index(j, n)) {
         throw ConfigError(name + ": skins[" + std::to_string(s) + "].joints: " + json_excerpt(j) +
                           " is not a node index");
       }
