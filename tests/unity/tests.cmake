@@ -43,3 +43,15 @@ foreach(mode ${unity_runtime_modes})
   add_test(NAME unity.runtime_${mode} COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/runtime_test.sh ${mode} ${unity_runtime_args})
   set_tests_properties(unity.runtime_${mode} PROPERTIES FIXTURES_REQUIRED unity_runtime SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
+
+# HandRetargetRig (C#) against `handretarget-predict retarget`: every shipped rig, both hands and
+# both forms on the sample recordings, and every real recording (rig_parity_test.sh; skipped, exit
+# 77, without Mono or the recordings). Mono alone judges the C# side: not in sanitizer builds.
+if(NOT HANDRETARGET_SANITIZE)
+  foreach(mode samples real)
+    add_test(NAME unity.rig_parity_${mode}
+      COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/rig_parity_test.sh ${mode} $<TARGET_FILE:handretarget-predict>
+              ${CMAKE_BINARY_DIR}/unity-rig-parity-${mode} ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/../shared/data/glove)
+    set_tests_properties(unity.rig_parity_${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  endforeach()
+endif()
