@@ -108,3 +108,26 @@ TEST_CASE("retarget and rig refuse in one line: an output that is the input, a b
   CHECK_THAT(r.err, Catch::Contains(glb + ": no skin"));
   CHECK_FALSE(std::ifstream(dir / "r.json").good());
 }
+
+TEST_CASE("csv --rig writes the predictions' poses: the same file as retarget on csv's angles", "[apps][rig]") {
+  test::ScratchDir dir("csv-rig");
+  const std::string model = kSource + "/tests/io/fixtures/fcnn_v1.hrm", in = kSource + "/data/sample-3f.csv";
+  const std::string angles = dir / "angles.csv", poses = dir / "poses.csv", again = dir / "again.csv";
+  auto r = run_app(predict_bin(), {"csv", "--model", model, "--in", in, "--out", angles, "--rig", "xr-hands", "--side",
+                                   "right", "--local", "--poses", poses});
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Catch::Contains("; xr-hands-right poses (right hand) in " + poses));
+  r = run_app(predict_bin(), {"retarget", "--rig", "xr-hands", "--side", "right", "--local", "--in", angles, "--out", again});
+  REQUIRE(r.code == 0);
+  CHECK(read_file(poses) == read_file(again));
+  CHECK(count_lines(read_file(poses)) == 401);
+  // --rig without --poses, and --mirror with --rig, are usage errors.
+  r = run_app(predict_bin(), {"csv", "--model", model, "--in", in, "--out", angles, "--rig", "openxr"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Catch::Contains("--rig and --poses go together"));
+  r = run_app(predict_bin(), {"csv", "--model", model, "--in", in, "--out", angles, "--rig", "openxr", "--poses", poses,
+                              "--mirror"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Catch::Contains("would mirror twice"));
+}
