@@ -35,6 +35,10 @@ TEST_CASE("every subcommand's --help prints its usage and options, exit 0", "[ap
        {"Usage: handretarget-predict serve", "--busy-poll", "--allow-incomplete", "0..65535"}},
       {&predict_bin(), {"csv", "--help"}, {"Usage: handretarget-predict csv", "--in", "--out", "--allow-incomplete"}},
       {&predict_bin(), {"info", "--help"}, {"Usage: handretarget-predict info", "--model"}},
+      {&predict_bin(),
+       {"retarget", "--help"},
+       {"Usage: handretarget-predict retarget", "--rig", "--side", "--local", "webxr-generic-hand", "POSES.csv"}},
+      {&predict_bin(), {"rig", "--help"}, {"Usage: handretarget-predict rig", "--from", "--standard", "--name"}},
   };
   for (const auto& c : cases) {
     const AppResult r = run_app(*c.bin, c.args, 20.0);
@@ -88,7 +92,7 @@ TEST_CASE("usage errors name the option and the accepted range, one line, exit 2
       {&predict_bin(), {"serve", "--model", "m.hrm", "--port", "010x"}, "error: --port: '010x' is not an integer"},
       {&predict_bin(), {"csv", "--model", "m.hrm", "--in", "x.csv"}, "error: --out is required"},
       {&predict_bin(), {"info"}, "error: --model is required"},
-      {&predict_bin(), {"nonsense"}, "error: unknown command 'nonsense'; expected serve, csv, info, export or view"},
+      {&predict_bin(), {"nonsense"}, "error: unknown command 'nonsense'; expected serve, csv, info, export, view, retarget or rig"},
       // Smoothing: the option and every range named.
       {&predict_bin(), {"csv", "--model", "m.hrm", "--in", "x.csv", "--out", "y.csv", "--smooth", "0,0.3"},
        "error: --smooth: MIN_CUTOFF 0, BETA 0.3, D_CUTOFF 1: out of range; expected MIN_CUTOFF in 0.001..1000 Hz, "
