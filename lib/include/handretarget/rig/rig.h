@@ -26,6 +26,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross (quat_rotate)
 #include <nlohmann/json.hpp>
 
 #include "handretarget/core/file_io.h"
