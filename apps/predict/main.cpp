@@ -90,6 +90,9 @@ int run_csv(const CsvArgs& a) {
   const std::string& in = a.in;
   const std::string& out = a.out;
   if (a.rig.rig.empty() != a.poses.empty()) throw hr::cli::UsageError("csv: --rig and --poses go together");
+  if (a.rig.rig.empty() && (!a.rig.side.empty() || a.rig.local)) {
+    throw hr::cli::UsageError("csv: --side and --local describe the --rig poses; give --rig and --poses");
+  }
   if (!a.rig.rig.empty() && a.filters.mirror) {
     throw hr::cli::UsageError("csv: --mirror with --rig would mirror twice; the rig's --side mirrors a right hand");
   }

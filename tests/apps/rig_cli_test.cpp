@@ -130,4 +130,7 @@ TEST_CASE("csv --rig writes the predictions' poses: the same file as retarget on
                               "--mirror"});
   CHECK(r.code == 2);
   CHECK_THAT(r.err, Catch::Contains("would mirror twice"));
+  r = run_app(predict_bin(), {"csv", "--model", model, "--in", in, "--out", angles, "--side", "right"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Catch::Contains("--side and --local describe the --rig poses"));
 }
