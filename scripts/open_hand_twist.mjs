@@ -1,8 +1,8 @@
 // The twist (roll) of each logged bone about its own axis (+Y, docs/skeleton.md) in the open
 // hand: the mean over rows whose three closures are all below 0.02, of the angle about the bone
-// from the swing-only rotation (the shortest one taking +Y to the bone) to the logged one. The
-// fingers' value is the reference pose the shipped rigs and `rig --from` write (docs/rigs.md):
-// the pose of our angles that is the rigs' flat open hand.
+// from the swing-only rotation (the shortest one taking +Y to the bone) to the logged one: what a
+// rig file's reference_pose would hold for its orientations to match recordings like these
+// (docs/rigs.md, "The reference pose and the recordings' finger roll").
 // usage: node scripts/open_hand_twist.mjs RECORDING.csv...
 import { readFileSync } from 'node:fs';
 const rad = (d) => d * Math.PI / 180, deg = (r) => r * 180 / Math.PI;
