@@ -37,6 +37,8 @@ namespace HandRetarget
 
         public string Name { get; private set; }
         public bool Right { get; private set; }
+        // The rig's coordinates are left-handed (Unity's), not right-handed (glTF's, OpenXR's).
+        public bool LeftHanded { get; private set; }
         public int Joints { get { return names.Length; } }
         public string JointName(int i) { return names[i]; }
         public int Parent(int i) { return parent[i]; }
@@ -106,6 +108,8 @@ namespace HandRetarget
             var coords = j.Get("coordinates");
             if (coords == null || !coords.IsObject) throw Fail(file, "coordinates: expected an object");
             string handed = Str(coords, "handedness", file + ": coordinates");
+            if (handed != "left" && handed != "right") throw Fail(file, "coordinates.handedness: expected \"left\" or \"right\"");
+            LeftHanded = handed == "left";
             var axes = j.Get("palm_axes");
             if (axes == null || !axes.IsObject) throw Fail(file, "palm_axes: expected an object");
             double[] back = Numbers(axes.Get("back"), 3, file, "palm_axes.back");
