@@ -19,6 +19,7 @@
 
 #include "handretarget/data/encoding.h"
 #include "handretarget/models/model.h"
+#include "handretarget/rig/rig.h"
 #include "handretarget/serve/predictor.h"
 #include "handretarget/serve/protocol.h"
 #include "serve/serve_test_util.h"
@@ -247,4 +248,27 @@ TEST_CASE("compile_inference's dedicated plans allocate nothing per call", "[ser
     plan->run(x.data(), y.data(), *ws);
   }
   CHECK(counter.count() == 0);
+}
+
+TEST_CASE("applying a rig allocates nothing per frame", "[rig][alloc]") {
+  for (const std::string& kind : shipped_rig_kinds()) {
+    for (HandSide side : {HandSide::kLeft, HandSide::kRight}) {
+      const Rig rig = resolve_rig(kind, side, true, "--rig");
+      const RigApplier applier(rig, HandLayout::from_letters("TIM"));
+      RigPose pose = make_pose(rig);
+      std::vector<double> angles(27);
+      for (std::size_t i = 0; i < angles.size(); ++i) angles[i] = 11.0 * static_cast<double>(i) - 140.0;
+      long allocations = 0;
+      {
+        AllocationCounter counter;
+        for (int frame = 0; frame < 100; ++frame) {
+          angles[static_cast<std::size_t>(frame % 27)] += 1.0;
+          applier.apply(angles.data(), pose);
+        }
+        allocations = counter.count();
+      }
+      INFO(rig.name);
+      CHECK(allocations == 0);
+    }
+  }
 }
