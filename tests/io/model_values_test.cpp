@@ -67,6 +67,19 @@ TEST_CASE("the untouched crafted models load", "[io][model-file][values]") {
   }
 }
 
+TEST_CASE("the synergy mode is a type in memory and its name on disk", "[io][model-file][values]") {
+  const TrainedModel pca = parse_trained_model(altered(model_bytes("pca-output"), [](auto&, auto&) {}), "pca.hrm");
+  CHECK(pca.synergy_mode == SynergyMode::kPcaOutput);
+  CHECK(pca.outputs_are_components());
+  CHECK(parse_trained_model(serialize_trained_model(pca), "again.hrm").synergy_mode == SynergyMode::kPcaOutput);
+  CHECK(parse_trained_model(altered(model_bytes("fcnn"), [](auto&, auto&) {}), "f.hrm").synergy_mode == SynergyMode::kNone);
+  CHECK_THROWS_WITH(
+      parse_trained_model(altered(model_bytes("pca-output"), [](auto& h, auto&) { h["synergy"]["mode"] = "pca-outputs"; }),
+                          "m.hrm"),
+      Catch::Contains("header.synergy.mode") && Catch::Contains("\"pca-outputs\"") &&
+          Catch::Contains("none, pca-output, pca-loss, ae-latent"));
+}
+
 TEST_CASE("a negative BatchNorm running variance is refused, naming the tensor and the value",
           "[io][model-file][values]") {
   // Eval BatchNorm computes 1/sqrt(var + 1e-5): NaN for every input once var < -1e-5.

@@ -129,9 +129,9 @@ class TransformerPlan : public InferencePlan {
         d_(m.options().d_model),
         heads_(m.options().heads),
         out_(m.output_size()),
-        embed1_(dense_of(m.embed().fc1)),
-        embed2_(dense_of(m.embed().fc2)),
-        embed_norm_(m.embed().norm),
+        embed1_(dense_of(m.embed().get<Linear>(0))),
+        embed2_(dense_of(m.embed().get<Linear>(1))),
+        embed_norm_(m.embed().get<LayerNorm>(2)),
         positions_(m.positions()) {
     for (const auto& l : m.layers()) {
       Layer p;
@@ -156,15 +156,16 @@ class TransformerPlan : public InferencePlan {
     }
     // All heads' first layers read the same row: stack them into one [sum hidden, D] layer.
     Index hidden = 0;
-    for (const auto& h : m.heads()) hidden += h->fc1.weight().rows();
+    for (const auto& h : m.heads()) hidden += h->get<Linear>(0).weight().rows();
     Matrix w1(hidden, d_), b1(1, hidden);
     Index at = 0;
     for (const auto& h : m.heads()) {
-      const Index n = h->fc1.weight().rows();
-      w1.middleRows(at, n) = h->fc1.weight().value();
-      b1.middleCols(at, n) = h->fc1.bias().value();
+      const Linear& fc1 = h->get<Linear>(0);
+      const Index n = fc1.weight().rows();
+      w1.middleRows(at, n) = fc1.weight().value();
+      b1.middleCols(at, n) = fc1.bias().value();
       head_rows_.push_back(at);
-      heads2_.push_back(dense_of(h->fc2));
+      heads2_.push_back(dense_of(h->get<Linear>(1)));
       at += n;
     }
     heads1_ = dense_of(w1, b1);

@@ -2,9 +2,13 @@
 // checked before anything is allocated, and allocation failures turned into one clear line.
 #include <catch2/catch.hpp>
 
+#include <string>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/data/encoding.h"
 #include "handretarget/models/fcnn.h"
 #include "handretarget/models/model.h"
 #include "handretarget/models/transformer.h"
@@ -55,6 +59,39 @@ TEST_CASE("model registry: the architecture record rebuilds the same names and s
   CHECK_THROWS_AS(model_from_architecture({{"type", "fcnn"}}), ConfigError);
 }
 
+namespace {
+// The names of a model's parameters that start with one of the prefixes, in registration order.
+std::vector<std::string> parameters_named(const Model& m, const std::vector<std::string>& prefixes) {
+  std::vector<std::string> out;
+  for (const auto& [name, t] : m.named_parameters()) {
+    for (const auto& p : prefixes) {
+      if (name.rfind(p, 0) == 0) out.push_back(name);
+    }
+  }
+  return out;
+}
+std::vector<std::string> head_names(const Model& m) {
+  std::vector<std::string> out;
+  for (const auto& [name, t] : m.named_head_parameters()) out.push_back(name);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("every architecture registers its output layers as heads", "[models]") {
+  const ModelIo io = io_42();
+  const auto fcnn = make_model({{"type", "fcnn"}, {"hidden", {16, 8}}, {"between", {"batchnorm", "none"}}}, io, 3);
+  CHECK(head_names(*fcnn) == std::vector<std::string>{"out.weight", "out.bias"});
+  const auto tr = make_model({{"type", "transformer"}, {"d_model", 8}, {"heads", 2}, {"layers", 1}}, io, 3);
+  CHECK(head_names(*tr).size() == 12);  // 3 fingers x mlp.0, mlp.2 x weight, bias
+  CHECK(head_names(*tr) == parameters_named(*tr, {"heads."}));
+  ModelIo k = io;
+  k.outputs = 5;
+  const auto syn =
+      make_model({{"type", "transformer"}, {"d_model", 8}, {"heads", 2}, {"layers", 1}, {"synergy_outputs", 5}}, k, 3);
+  CHECK(head_names(*syn) == parameters_named(*syn, {"heads.", "synergy."}));
+  CHECK(head_names(*syn).size() == 14);
+}
+
 TEST_CASE("parameter counts agree with the built models and the published figures", "[models]") {
   const ModelIo io = io_42();
   // The published FCNN for 42 targets: 4*512+512, BatchNorm 2*512, 512*256+256, 256*128+128,
@@ -75,6 +112,54 @@ TEST_CASE("parameter counts agree with the built models and the published figure
                                                : parameter_count(TransformerOptions::from_json(o, "m"), use);
     CHECK(counted == double(m->parameter_count()));
   }
+}
+
+TEST_CASE("the registry's parameter count equals the built model's over the model matrix", "[models]") {
+  // The architectures and encodings of the cross-runtime model matrix (tests/unity/runtime_test.sh):
+  // fingers, encoding, context, pca-output components (0: none), extra options.
+  struct Row {
+    const char* fingers;
+    const char* encoding;
+    int context;
+    int components;
+    Json model;
+  };
+  const Json small = {{"type", "transformer"}, {"d_model", 64}, {"layers", 2},       {"ff", 128},
+                      {"embed_hidden", 32},       {"head_hidden", 32}};
+  const std::vector<Row> rows = {
+      {"TIMRP", "euler-sincos", 1, 0, {{"type", "fcnn"}}},
+      {"TIM", "euler-sincos", 4, 0, {{"type", "fcnn"}}},
+      {"TIMRP", "rot6d", 1, 0, {{"type", "fcnn"}}},
+      {"TIM", "quat", 4, 0, {{"type", "fcnn"}}},
+      {"TIMRP", "euler-sincos", 1, 10, {{"type", "fcnn"}}},
+      {"TIMRP", "euler-raw", 1, 0, {{"type", "fcnn"}}},
+      {"TIMRP", "euler-sincos", 2, 0,
+       {{"type", "fcnn"}, {"hidden", {40, 24, 17}}, {"between", {"none", "batchnorm", "dropout"}}, {"leaky_slope", 0.2}}},
+      {"TIMRP", "euler-sincos", 1, 0, {{"type", "transformer"}}},
+      {"TIM", "rot6d", 1, 0, small},
+      {"TIMRP", "rot6d", 4, 0, {{"type", "transformer"}}},
+      {"TIM", "quat", 4, 0,
+       {{"type", "transformer"}, {"d_model", 48}, {"heads", 3}, {"layers", 2}, {"ff", 72}, {"embed_hidden", 20},
+        {"head_hidden", 24}}},
+      {"TIMRP", "euler-sincos", 1, 10, {{"type", "transformer"}}},
+      {"TIM", "euler-raw", 4, 0,
+       {{"type", "transformer"}, {"d_model", 24}, {"heads", 2}, {"layers", 1}, {"ff", 40}, {"embed_hidden", 12},
+        {"head_hidden", 10}}},
+      {"TIMRP", "euler-sincos", 3, 0,
+       {{"type", "transformer"}, {"d_model", 32}, {"layers", 0}, {"embed_hidden", 16}, {"head_hidden", 16}}},
+  };
+  for (const Row& r : rows) {
+    const auto encoding = make_encoding(HandLayout::from_letters(r.fingers), {{"name", r.encoding}});
+    ModelIo io;
+    io.context = r.context;
+    io.finger_sizes = encoding->finger_sizes();
+    io.outputs = r.components > 0 ? r.components : encoding->n_encoded();
+    Json options = r.model;
+    if (r.components > 0 && options["type"] == "transformer") options["synergy_outputs"] = r.components;
+    INFO(options.dump() << " " << r.fingers << " " << r.encoding << " context " << r.context);
+    CHECK(model_parameter_count(options, io) == double(make_model(options, io, 2)->parameter_count()));
+  }
+  CHECK_THROWS_WITH(model_parameter_count({{"type", "rnn"}}, io_42()), Catch::Contains("'rnn'"));
 }
 
 TEST_CASE("model sizes: out-of-range widths and over-budget models fail before allocating", "[models]") {

@@ -7,4 +7,5 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/attention_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/transformer_layer_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/lowering_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/sequential_test.cpp
 )

@@ -10,11 +10,14 @@
 #include <catch2/catch.hpp>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/ops/matmul.h"
+#include "handretarget/core/random.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/data/synthetic.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/sha256.h"
+#include "handretarget/nn/linear.h"
 #include "handretarget/train/config.h"
 #include "handretarget/train/finetune.h"
 #include "handretarget/train/trainer.h"
@@ -59,6 +62,30 @@ Recording other_user(long rows, std::uint64_t seed) {
 TrainedModel load_trained_model_copy(const TrainedModel& m) {
   return parse_trained_model(serialize_trained_model(m), "base.hrm");
 }
+
+// A network whose names would mislead a prefix rule: its body is called "out" and its one head
+// "readout" (registered in the head role).
+class RenamedHeads : public Model {
+ public:
+  explicit RenamedHeads(const ModelIo& io)
+      : io_(io), rng_(11), body_(LinearOptions{io.frame_inputs, 16, true}, rng_),
+        readout_(LinearOptions{16, io.outputs, true}, rng_) {
+    register_module("out", body_);
+    register_module("readout", readout_, ModuleRole::kHead);
+  }
+  std::string kind() const override { return "renamed-heads"; }
+  nlohmann::json architecture() const override { return {{"type", "renamed-heads"}}; }
+  const ModelIo& io() const override { return io_; }
+  Tensor forward(const Tensor& x) override {
+    return readout_.forward(linear_leaky_relu(x, body_.weight(), body_.bias(), 0.1f));
+  }
+
+ private:
+  ModelIo io_;
+  Rng rng_;
+  Linear body_;
+  Linear readout_;
+};
 
 }  // namespace
 
@@ -146,6 +173,36 @@ TEST_CASE("finetune --freeze heads-only changes only the output layer", "[train]
   CHECK(heads == 2);  // out.weight, out.bias
   CHECK(changed_heads == 2);
   CHECK(r.report.trained_parameters == static_cast<std::size_t>(24 * base.encoding->n_encoded() + base.encoding->n_encoded()));
+}
+
+TEST_CASE("finetune --freeze heads-only trains the modules in the head role, whatever they are named",
+          "[train][finetune]") {
+  const Recording rec = synth3(600, 17, 0.0);
+  TrainedModel m;
+  m.layout = rec.layout;
+  m.encoding = make_encoding(m.layout, {{"name", "euler-sincos"}});
+  m.scaler.fit(m.encoding->encode(rec.angles));
+  ModelIo io;
+  io.outputs = m.encoding->n_encoded();
+  io.finger_sizes = m.encoding->finger_sizes();
+  m.model = std::make_unique<RenamedHeads>(io);
+  std::vector<Matrix> before;
+  for (const auto& [name, t] : m.model->named_parameters()) before.push_back(t.value());
+  FinetuneOptions o;
+  o.epochs = 3;
+  o.lr = 1e-2;
+  o.freeze = Freeze::kHeadsOnly;
+  const FinetuneResult r = finetune_model(std::move(m), {other_user(600, 19)}, o);
+  REQUIRE(r.report.best_epoch >= 1);
+  const auto after = r.model.model->named_parameters();
+  REQUIRE(after.size() == 4);
+  CHECK(after[0].first == "out.weight");
+  CHECK(after[0].second.value() == before[0]);  // the body called "out" is frozen
+  CHECK(after[1].second.value() == before[1]);
+  CHECK(after[2].first == "readout.weight");
+  CHECK(after[2].second.value() != before[2]);  // the head called "readout" trained
+  CHECK(after[3].second.value() != before[3]);
+  CHECK(r.report.trained_parameters == static_cast<std::size_t>(16 * io.outputs + io.outputs));
 }
 
 TEST_CASE("finetune refuses another layout, pca-output models and too little data", "[train][finetune]") {

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/ops/geometry.h"
 #include "handretarget/data/encoding.h"
 #include "handretarget/data/rotation.h"
 #include "handretarget/train/losses.h"
@@ -127,6 +128,33 @@ TEST_CASE("MSE training losses match the published weighting", "[train]") {
   CHECK(w(Tensor(zp), Tensor(zt)).item() == Approx(wsum / count).epsilon(1e-5));
   CHECK(w.evaluate(zp, zt) == Approx(wsum / count).epsilon(1e-6));
   CHECK(m.evaluate(zp, zt) == Approx(sum / count).epsilon(1e-6));
+}
+
+TEST_CASE("each encoding answers for its own geodesic loss", "[train][rotation]") {
+  const HandLayout layout = HandLayout::from_letters("TIM");
+  // The rotation encodings give their own loss; the Euler ones have none.
+  CHECK(make_encoding(layout, {{"name", "rot6d"}})->geodesic_loss() == &geodesic_loss_rot6d);
+  CHECK(make_encoding(layout, {{"name", "quat"}})->geodesic_loss() == &geodesic_loss_quat);
+  CHECK(make_encoding(layout, {{"name", "euler-sincos"}})->geodesic_loss() == nullptr);
+  CHECK(make_encoding(layout, {{"name", "euler-raw"}})->geodesic_loss() == nullptr);
+  // What configs ask before any data: the registered encoding's answer, false for other names.
+  CHECK(encoding_has_geodesic_loss("rot6d"));
+  CHECK(encoding_has_geodesic_loss("quat"));
+  CHECK_FALSE(encoding_has_geodesic_loss("euler-sincos"));
+  CHECK_FALSE(encoding_has_geodesic_loss("euler-raw"));
+  CHECK_FALSE(encoding_has_geodesic_loss("rot9d"));
+  // The training loss uses the encoding's: on quat rows it is the quaternion geodesic.
+  const Case c = make_case(6);
+  const auto quat = make_encoding(HandLayout::from_letters("T"), {{"name", "quat"}});
+  StandardScaler scaler;
+  const Eigen::MatrixXd enc = quat->encode(c.truth);
+  scaler.fit(enc);
+  const TrainingLoss loss(config_with(LossKind::kGeodesic, "quat"), *quat, scaler);
+  const Tensor t(scaler.transform(enc).cast<float>());
+  const Tensor p(scaler.transform(quat->encode(c.pred)).cast<float>());
+  const Tensor direct = geodesic_loss_quat(unstandardize(p, scaler.mean().cast<float>(), scaler.scale().cast<float>()),
+                                           unstandardize(t, scaler.mean().cast<float>(), scaler.scale().cast<float>()));
+  CHECK(loss(p, t).item() == direct.item());
 }
 
 TEST_CASE("geodesic loss options: config rules name the key", "[train][rotation]") {

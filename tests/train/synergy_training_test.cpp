@@ -47,7 +47,7 @@ void check_mode(const std::string& model, const nlohmann::json& synergy, Index e
   CHECK(std::isfinite(r.metrics["mae_deg"].get<double>()));
 
   const TrainedModel back = load_trained_model(path);
-  CHECK(back.synergy_mode == synergy["mode"].get<std::string>());
+  CHECK(enum_name(back.synergy_mode, kSynergyModeNames) == synergy["mode"].get<std::string>());
   const Eigen::MatrixXd x = rec.inputs.topRows(40);
   CHECK(back.predict_outputs(x) == r.model.predict_outputs(x));
   const Eigen::MatrixXd angles = back.predict_angles(x);

@@ -42,6 +42,16 @@ OnnxValue TargetEncoding::lower_decode_onnx(const OnnxValue&) const {
   throw ConfigError("encoding '" + name() + "' has no ONNX lowering of its decoder; it cannot be exported");
 }
 
+bool encoding_has_geodesic_loss(const std::string& encoding_name) {
+  for (const Entry& e : kEncodings) {
+    // The encoding answers for itself; one finger is enough to build it.
+    if (encoding_name == e.name) {
+      return e.make(HandLayout::from_letters("T"), {{"name", encoding_name}})->geodesic_loss() != nullptr;
+    }
+  }
+  return false;
+}
+
 std::unique_ptr<TargetEncoding> make_encoding(const HandLayout& layout, const nlohmann::json& spec) {
   if (!spec.is_object()) {
     throw ConfigError("encoding: expected an object like {\"name\": \"euler-sincos\"}, got " + json_excerpt(spec));

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/ops/geometry.h"
 #include "handretarget/core/shape.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/quote.h"
@@ -185,6 +186,7 @@ class Rot6dEncoding final : public JointRotationEncoding {
  public:
   using JointRotationEncoding::JointRotationEncoding;
   std::string name() const override { return "rot6d"; }
+  GeodesicLoss geodesic_loss() const override { return &geodesic_loss_rot6d; }
   nlohmann::json to_json() const override { return {{"name", "rot6d"}}; }
 
  protected:
@@ -232,6 +234,7 @@ class QuatEncoding final : public JointRotationEncoding {
       : JointRotationEncoding(layout), reference_(std::move(reference)) {}
 
   std::string name() const override { return "quat"; }
+  GeodesicLoss geodesic_loss() const override { return &geodesic_loss_quat; }
 
   void fit(const Eigen::MatrixXd& angles_deg) override {
     if (angles_deg.cols() != layout_.n_angles() || angles_deg.rows() == 0) {

@@ -162,7 +162,7 @@ OnnxExport export_onnx(const TrainedModel& m, const OnnxModelSource& source, con
       {"encoding", m.encoding->to_json().dump()},
       {"context", std::to_string(context)},
       {"model_kind", m.model->kind()},
-      {"synergy_mode", m.synergy_mode},
+      {"synergy_mode", enum_name(m.synergy_mode, kSynergyModeNames)},
       {"mirror", options.mirror ? "true" : "false"},
       {"model_format_version", std::to_string(source.format_version)},
       {"model_sha256", source.sha256},

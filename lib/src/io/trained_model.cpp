@@ -1,6 +1,8 @@
 #include "handretarget/io/trained_model.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -10,14 +12,13 @@
 #include "handretarget/core/quote.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/io/model_file.h"
-#include "handretarget/models/fcnn.h"
-#include "handretarget/models/transformer.h"
 
 namespace handretarget {
 
 namespace {
 constexpr Index kPredictBatch = 1024;
-constexpr const char* kAutoencoderPrefix = "autoencoder.";
+// The autoencoder's tensors are "autoencoder.<name>".
+constexpr const char* kAutoencoderRoot = "autoencoder";
 
 std::string number_text(double v) {
   std::ostringstream s;
@@ -45,14 +46,6 @@ void check_float_range(const nlohmann::json& j, const std::string& path, const s
   }
 }
 
-void check_norm_eps(float eps, const std::string& module, const std::string& name) {
-  // eps keeps 1/sqrt(var + eps) finite for a zero variance; it is fixed at construction today,
-  // not read from the file, so this guards the day it becomes an option.
-  if (!(std::isfinite(eps) && eps > 0.0f)) {
-    throw ParseError(name + ": " + module + " has eps " + number_text(eps) + "; it must be finite and > 0");
-  }
-}
-
 // What the float range of single tensors and header numbers cannot catch: values that are
 // finite but make the eval-mode forward non-finite for every input.
 void check_model_values(const TrainedModel& m, const std::string& name) {
@@ -65,32 +58,13 @@ void check_model_values(const TrainedModel& m, const std::string& name) {
                        number_text(std::numeric_limits<float>::denorm_min()));
     }
   }
-  if (const auto* fcnn = dynamic_cast<const Fcnn*>(m.model.get())) {
-    for (std::size_t b = 0; b < fcnn->blocks().size(); ++b) {
-      if (const BatchNorm1d* bn = fcnn->blocks()[b].norm.get()) {
-        check_norm_eps(bn->options().eps, "BatchNorm bn" + std::to_string(b), name);
-      }
-    }
-  } else if (const auto* tr = dynamic_cast<const HandTransformer*>(m.model.get())) {
-    check_norm_eps(tr->embed().norm.options().eps, "LayerNorm embed.3", name);
-    for (std::size_t l = 0; l < tr->layers().size(); ++l) {
-      const std::string at = "LayerNorm encoder.layers." + std::to_string(l);
-      check_norm_eps(tr->layers()[l]->norm1().options().eps, at + ".norm1", name);
-      check_norm_eps(tr->layers()[l]->norm2().options().eps, at + ".norm2", name);
-    }
-  }
-  // Eval BatchNorm divides by sqrt(running_var + eps): a negative variance makes it NaN (or a
-  // division by zero) for every input. Every BatchNorm buffer is named "<module>.running_var".
-  static const std::string kVar = "running_var";
-  for (auto& [key, value] : m.model->named_state()) {
-    if (key.size() < kVar.size() || key.compare(key.size() - kVar.size(), kVar.size(), kVar) != 0) continue;
-    for (Index c = 0; c < value->size(); ++c) {
-      const float v = value->data()[c];
-      if (!(v >= 0.0f)) {
-        throw ParseError(name + ": tensor '" + key + "' holds " + number_text(v) + " at index " + std::to_string(c) +
-                         ": a BatchNorm running variance must be >= 0");
-      }
-    }
+  // The networks' own values (normalisation eps, BatchNorm running variances): each module
+  // checks its own (Module::check_values), under the names its tensors have in the file.
+  try {
+    m.model->check_values("");
+    if (m.autoencoder) m.autoencoder->check_values(kAutoencoderRoot);
+  } catch (const ParseError& e) {
+    throw ParseError(name + ": " + e.what());
   }
 }
 
@@ -138,8 +112,11 @@ std::string TrainedModel::summary() const {
   s << model->kind() << ", " << layout.n_angles() << " angles (" << layout.letters() << "), "
     << encoding->name() << " " << encoding->n_encoded() << " targets, context " << context()
     << ", " << model->parameter_count() << " parameters";
-  if (synergy_mode == "pca-output") s << ", synergy pca-output (" << model->output_size() << " components)";
-  else if (synergy_mode != "none") s << ", trained with synergy " << synergy_mode;
+  if (synergy_mode == SynergyMode::kPcaOutput) {
+    s << ", synergy pca-output (" << model->output_size() << " components)";
+  } else if (synergy_mode != SynergyMode::kNone) {
+    s << ", trained with synergy " << enum_name(synergy_mode, kSynergyModeNames);
+  }
   if (!header_protected) s << "; model file format version " << format_version << ", unprotected header";
   return s.str();
 }
@@ -162,14 +139,14 @@ std::string serialize_trained_model(const TrainedModel& m) {
   header["training"] = m.training;
   std::vector<NamedMatrix> tensors;
   for (auto& [name, value] : m.model->named_state()) tensors.push_back({name, *value});
-  if (m.synergy_mode != "none" || m.pca || m.autoencoder) {
-    nlohmann::json syn = {{"mode", m.synergy_mode}};
+  if (m.synergy_mode != SynergyMode::kNone || m.pca || m.autoencoder) {
+    nlohmann::json syn = {{"mode", enum_name(m.synergy_mode, kSynergyModeNames)}};
     if (m.pca) syn["pca"] = m.pca->to_json();
     if (m.autoencoder) {
       syn["autoencoder"] = m.autoencoder->options().to_json();
       // Prefixed so the names can never meet the regressor's (whose keys have no such root).
       for (auto& [name, value] : m.autoencoder->named_state()) {
-        tensors.push_back({std::string(kAutoencoderPrefix) + name, *value});
+        tensors.push_back({std::string(kAutoencoderRoot) + "." + name, *value});
       }
     }
     header["synergy"] = syn;
@@ -211,18 +188,21 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
     if (h.contains("synergy")) {
       part = "synergy";
       const nlohmann::json& syn = h.at("synergy");
-      m.synergy_mode = syn.at("mode").get<std::string>();
-      if (m.synergy_mode != "none" && m.synergy_mode != "pca-output" && m.synergy_mode != "pca-loss" &&
-          m.synergy_mode != "ae-latent") {
-        throw ParseError(name + ": header.synergy.mode " + quote_excerpt(m.synergy_mode, '"') +
-                         " is not one of none, pca-output, pca-loss, ae-latent");
+      const std::string mode = syn.at("mode").get<std::string>();
+      const auto* named = std::find_if(std::begin(kSynergyModeNames), std::end(kSynergyModeNames),
+                                       [&](const auto& n) { return mode == n.name; });
+      if (named == std::end(kSynergyModeNames)) {
+        std::string known;
+        for (const auto& n : kSynergyModeNames) known += std::string(known.empty() ? "" : ", ") + n.name;
+        throw ParseError(name + ": header.synergy.mode " + quote_excerpt(mode, '"') + " is not one of " + known);
       }
+      m.synergy_mode = named->value;
       if (syn.contains("pca")) m.pca = Pca::from_json(syn.at("pca"), "pca");
       if (syn.contains("autoencoder")) {
         m.autoencoder = std::make_unique<Autoencoder>(
             AutoencoderOptions::from_json(syn.at("autoencoder"), "autoencoder"), 0);
       }
-      if (m.synergy_mode == "pca-output" && !m.pca) {
+      if (m.synergy_mode == SynergyMode::kPcaOutput && !m.pca) {
         throw ParseError(name + ": header.synergy: mode pca-output needs a 'pca' record");
       }
     }
@@ -267,7 +247,7 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
   // Every state entry must be present exactly once with its shape; nothing extra.
   auto state = m.model->named_state();
   if (m.autoencoder) {
-    for (auto& [key, ptr] : m.autoencoder->named_state()) state.emplace_back(kAutoencoderPrefix + key, ptr);
+    for (auto& [key, ptr] : m.autoencoder->named_state()) state.emplace_back(std::string(kAutoencoderRoot) + "." + key, ptr);
   }
   std::set<std::string> expected;
   for (auto& [key, ptr] : state) expected.insert(key);

@@ -66,44 +66,52 @@ nlohmann::json FcnnOptions::to_json() const {
           {"leaky_slope", leaky_slope}};
 }
 
-double parameter_count(const FcnnOptions& options, const ModelIo& io) {
-  double parameters = 0;
-  double in = double(io.frame_inputs) * double(io.context);
-  for (std::size_t i = 0; i < options.hidden.size(); ++i) {
-    const double h = double(options.hidden[i]);
-    parameters += in * h + h + (i < options.between.size() && options.between[i] == FcnnBetween::kBatchNorm ? 2 * h : 0);
-    in = h;
-  }
-  return parameters + in * double(io.outputs) + double(io.outputs);
-}
-
-Fcnn::Fcnn(const FcnnOptions& options, const ModelIo& io, std::uint64_t seed)
-    : options_(options), io_(io) {
+std::vector<LayerSpec> fcnn_layers(const FcnnOptions& options, const ModelIo& io, std::uint64_t seed, Rng& rng) {
   if (io.outputs <= 0) throw ConfigError("fcnn: the model needs at least one output");
   if (options.between.size() != options.hidden.size()) {
     throw ConfigError("fcnn: between needs one entry per hidden layer (" + std::to_string(options.hidden.size()) +
                       "), got " + std::to_string(options.between.size()));
   }
   for (FcnnBetween b : options.between) between_name(b);
-  Rng rng(seed);
-  Index in = input_size();
+  std::vector<LayerSpec> layers;
+  Index in = io.frame_inputs * io.context;
   for (std::size_t i = 0; i < options.hidden.size(); ++i) {
-    Block b;
-    b.linear = std::make_unique<Linear>(LinearOptions{in, options.hidden[i], true}, rng);
-    register_module("fc" + std::to_string(i), *b.linear);
+    const std::string n = std::to_string(i);
+    layers.push_back(Linear::spec(
+        "fc" + n, {in, options.hidden[i], true, LinearActivation::kLeakyRelu, options.leaky_slope}, rng));
     if (options.between[i] == FcnnBetween::kBatchNorm) {
-      b.norm = std::make_unique<BatchNorm1d>(BatchNormOptions{options.hidden[i]});
-      register_module("bn" + std::to_string(i), *b.norm);
+      layers.push_back(BatchNorm1d::spec("bn" + n, {options.hidden[i]}));
     } else if (options.between[i] == FcnnBetween::kDropout) {
       // Each dropout layer draws its masks from its own stream derived from the model seed.
-      b.drop = std::make_unique<Dropout>(DropoutOptions{options.dropout, seed * 1000003ULL + i + 1});
-      register_module("drop" + std::to_string(i), *b.drop);
+      layers.push_back(Dropout::spec("drop" + n, {options.dropout, seed * 1000003ULL + i + 1}));
     }
     in = options.hidden[i];
-    blocks_.push_back(std::move(b));
   }
-  out_ = std::make_unique<Linear>(LinearOptions{in, io.outputs, true}, rng);
-  register_module("out", *out_);
+  layers.push_back(Linear::spec("out", {in, io.outputs, true}, rng, ModuleRole::kHead));
+  return layers;
+}
+
+double parameter_count(const FcnnOptions& options, const ModelIo& io) {
+  Rng unused(0);  // the specs are counted, never built
+  return parameter_count(fcnn_layers(options, io, 0, unused));
+}
+
+Fcnn::Fcnn(const FcnnOptions& options, const ModelIo& io, std::uint64_t seed)
+    : options_(options), io_(io) {
+  Rng rng(seed);
+  net_ = std::make_unique<Sequential>(fcnn_layers(options, io, seed, rng));
+  register_module("", *net_);
+  for (std::size_t i = 0; i < net_->size(); ++i) {
+    const Layer& l = net_->at(i);
+    if (const auto* bn = dynamic_cast<const BatchNorm1d*>(&l)) {
+      blocks_.back().norm = bn;
+    } else if (const auto* drop = dynamic_cast<const Dropout*>(&l)) {
+      blocks_.back().drop = drop;
+    } else if (i + 1 < net_->size()) {
+      blocks_.push_back({&net_->get<Linear>(i)});
+    }
+  }
+  out_ = &net_->get<Linear>(net_->size() - 1);
 }
 
 nlohmann::json Fcnn::architecture() const {
@@ -118,43 +126,14 @@ Tensor Fcnn::forward(const Tensor& x) {
                      std::to_string(input_size()) + "] (4 glove inputs x context " +
                      std::to_string(io_.context) + ")");
   }
-  Tensor h = x;
-  for (Block& b : blocks_) {
-    // One fused op (product, bias, activation): a graph node and a pass fewer per layer.
-    h = linear_leaky_relu(h, b.linear->weight(), b.linear->bias(), options_.leaky_slope);
-    if (b.norm) h = b.norm->forward(h);
-    if (b.drop) h = b.drop->forward(h);
-  }
-  return out_->forward(h);
+  return net_->forward(x);
 }
 
 OnnxValue Fcnn::lower_onnx(const OnnxValue& windows) const {
   OnnxGraph& g = windows.graph();
-  OnnxValue h = g.op("Flatten", {windows}, {OnnxAttribute::of_int("axis", 1)});
-  for (std::size_t i = 0; i < blocks_.size(); ++i) {
-    const Block& b = blocks_[i];
-    {
-      OnnxGraph::Scope s(g, "fc" + std::to_string(i));
-      h = g.op("LeakyRelu", {b.linear->lower_onnx(h)}, {OnnxAttribute::of_float("alpha", options_.leaky_slope)});
-    }
-    if (b.norm) {
-      OnnxGraph::Scope s(g, "bn" + std::to_string(i));
-      h = b.norm->lower_onnx(h);
-    }
-    if (b.drop) h = b.drop->lower_onnx(h);
-  }
-  OnnxGraph::Scope s(g, "out");
-  return out_->lower_onnx(h);
+  return net_->lower_onnx(g.op("Flatten", {windows}, {OnnxAttribute::of_int("axis", 1)}));
 }
 
-PlanValue Fcnn::lower_plan(PlanBuilder& b, const PlanValue& x) const {
-  PlanValue h = x;
-  for (const Block& blk : blocks_) {
-    h = blk.linear->lower_plan(b, h, {.act = PlanAct::leaky_relu, .slope = options_.leaky_slope});
-    if (blk.norm) h = blk.norm->lower_plan(b, h);
-    if (blk.drop) h = blk.drop->lower_plan(b, h);
-  }
-  return out_->lower_plan(b, h);
-}
+PlanValue Fcnn::lower_plan(PlanBuilder& b, const PlanValue& x) const { return net_->lower_plan(b, x); }
 
 }  // namespace handretarget

@@ -72,6 +72,14 @@ ModelIo model_io_from_json(const nlohmann::json& j, const std::string& path) {
 
 namespace {
 
+double count_fcnn(const nlohmann::json& options, const ModelIo& io) {
+  return parameter_count(FcnnOptions::from_json(options, "model"), io);
+}
+
+double count_transformer(const nlohmann::json& options, const ModelIo& io) {
+  return parameter_count(TransformerOptions::from_json(options, "model"), io);
+}
+
 std::unique_ptr<Model> make_fcnn(const nlohmann::json& options, const ModelIo& io, std::uint64_t seed) {
   const FcnnOptions o = FcnnOptions::from_json(options, "model");
   std::unique_ptr<Model> model;
@@ -89,36 +97,43 @@ std::unique_ptr<Model> make_transformer(const nlohmann::json& options, const Mod
 }
 
 using ModelFactory = std::unique_ptr<Model> (*)(const nlohmann::json&, const ModelIo&, std::uint64_t);
+using ModelCounter = double (*)(const nlohmann::json&, const ModelIo&);
 
 struct ModelEntry {
   const char* type;  // the options' "type", Model::kind()
   ModelFactory make;
+  ModelCounter count;  // the parameters make would allocate, from the same layer lists
 };
 
 // The model registry, as the encodings' (data/encoding.cpp). To add an architecture, add one
 // line here (and its #include above). The factory reads the whole options object strictly
-// (unknown keys are ConfigErrors naming them) and builds through build_within_budget.
+// (unknown keys are ConfigErrors naming them) and builds through build_within_budget; the
+// counter gives the count from the architecture's layer lists (nn/sequential.h LayerSpec).
 const ModelEntry kModels[] = {
-    {"fcnn", &make_fcnn},
-    {"transformer", &make_transformer},
+    {"fcnn", &make_fcnn, &count_fcnn},
+    {"transformer", &make_transformer, &count_transformer},
 };
 
-std::string known_types() {
-  std::string out;
-  for (const ModelEntry& e : kModels) out += std::string(out.empty() ? "" : ", ") + e.type;
-  return out;
+const ModelEntry& entry_of(const nlohmann::json& options) {
+  if (!options.is_object()) throw ConfigError("model: expected a JSON object");
+  const std::string type = options.value("type", std::string("fcnn"));
+  for (const ModelEntry& e : kModels) {
+    if (type == e.type) return e;
+  }
+  std::string known;
+  for (const ModelEntry& e : kModels) known += std::string(known.empty() ? "" : ", ") + e.type;
+  throw ConfigError("model.type: " + quote_excerpt(type) + " is not one of " + known);
 }
 
 }  // namespace
 
 std::unique_ptr<Model> make_model(const nlohmann::json& options, const ModelIo& io,
                                   std::uint64_t seed) {
-  if (!options.is_object()) throw ConfigError("model: expected a JSON object");
-  const std::string type = options.value("type", std::string("fcnn"));
-  for (const ModelEntry& e : kModels) {
-    if (type == e.type) return e.make(options, io, seed);
-  }
-  throw ConfigError("model.type: " + quote_excerpt(type) + " is not one of " + known_types());
+  return entry_of(options).make(options, io, seed);
+}
+
+double model_parameter_count(const nlohmann::json& options, const ModelIo& io) {
+  return entry_of(options).count(options, io);
 }
 
 std::unique_ptr<Model> model_from_architecture(const nlohmann::json& architecture) {

@@ -31,18 +31,31 @@ TransformerOptions TransformerOptions::from_json(const nlohmann::json& j, const 
   return o;
 }
 
+namespace {
+TransformerEncoderLayerOptions layer_options(const TransformerOptions& o, std::uint64_t seed, int i) {
+  return {o.d_model, o.heads, o.ff, o.dropout, seed * 1009ULL + std::uint64_t(i) + 1};
+}
+LinearOptions synergy_options(const TransformerOptions& o, const ModelIo& io) {
+  return {std::accumulate(io.finger_sizes.begin(), io.finger_sizes.end(), Index{0}), o.synergy_outputs, true};
+}
+}  // namespace
+
+std::vector<LayerSpec> transformer_embed_layers(const TransformerOptions& o, Index in, Rng& rng) {
+  return {Linear::spec("0", {in, o.embed_hidden, true, LinearActivation::kGelu}, rng),
+          Linear::spec("2", {o.embed_hidden, o.d_model, true}, rng), LayerNorm::spec("3", {o.d_model})};
+}
+
+std::vector<LayerSpec> transformer_head_layers(const TransformerOptions& o, Index out, Rng& rng) {
+  return {Linear::spec("mlp.0", {o.d_model, o.head_hidden, true, LinearActivation::kGelu}, rng),
+          Linear::spec("mlp.2", {o.head_hidden, out, true}, rng)};
+}
+
 double parameter_count(const TransformerOptions& o, const ModelIo& io) {
-  const double d = double(o.d_model), e = double(o.embed_hidden), ff = double(o.ff), h = double(o.head_hidden);
-  const auto linear = [](double in, double out) { return in * out + out; };
-  double n = linear(double(io.frame_inputs), e) + linear(e, d) + 2 * d;  // embed + its LayerNorm
-  // Per encoder layer: q, k, v and out_proj, the feed-forward pair, two LayerNorms.
-  n += double(o.layers) * (4 * linear(d, d) + linear(d, ff) + linear(ff, d) + 4 * d);
-  double total = 0;
-  for (int size : io.finger_sizes) {
-    n += linear(d, h) + linear(h, double(size));
-    total += double(size);
-  }
-  if (o.synergy_outputs > 0) n += linear(total, double(o.synergy_outputs));
+  Rng unused(0);  // the specs are counted, never built
+  double n = parameter_count(transformer_embed_layers(o, io.frame_inputs, unused));
+  n += double(o.layers) * TransformerEncoderLayer::parameter_count(layer_options(o, 0, 0));
+  for (int size : io.finger_sizes) n += parameter_count(transformer_head_layers(o, size, unused));
+  if (o.synergy_outputs > 0) n += Linear::parameter_count(synergy_options(o, io));
   return n;
 }
 
@@ -68,30 +81,6 @@ Matrix sinusoidal_positions(Index seq, Index d_model) {
     }
   }
   return pe;
-}
-
-HandTransformer::Embed::Embed(const TransformerOptions& o, Index in, Rng& rng)
-    : fc1(LinearOptions{in, o.embed_hidden, true}, rng),
-      fc2(LinearOptions{o.embed_hidden, o.d_model, true}, rng),
-      norm(LayerNormOptions{o.d_model}) {
-  // Indices of torch's nn.Sequential(Linear, GELU, Linear, LayerNorm).
-  register_module("0", fc1);
-  register_module("2", fc2);
-  register_module("3", norm);
-}
-
-HandTransformer::Head::Head(Index d_model, Index hidden, Index out, Rng& rng)
-    : fc1(LinearOptions{d_model, hidden, true}, rng), fc2(LinearOptions{hidden, out, true}, rng) {
-  register_module("mlp.0", fc1);
-  register_module("mlp.2", fc2);
-}
-
-PlanValue HandTransformer::Embed::lower_plan(PlanBuilder& b, const PlanValue& x) const {
-  return norm.lower_plan(b, fc2.lower_plan(b, fc1.lower_plan(b, x, {.act = PlanAct::gelu})));
-}
-
-PlanValue HandTransformer::Head::lower_plan(PlanBuilder& b, const PlanValue& x) const {
-  return fc2.lower_plan(b, fc1.lower_plan(b, x, {.act = PlanAct::gelu}));
 }
 
 namespace {
@@ -125,26 +114,22 @@ HandTransformer::HandTransformer(const TransformerOptions& options, const ModelI
   check_io(options, io);
   Rng rng(seed);
   // Dropout streams derive from the model seed, one per site (layer i uses seed*1009 + i + 1).
-  embed_ = std::make_unique<Embed>(options, io.frame_inputs, rng);
+  embed_ = std::make_unique<Sequential>(transformer_embed_layers(options, io.frame_inputs, rng));
   register_module("embed", *embed_);
   positions_ = sinusoidal_positions(io.context, options.d_model);
   pos_dropout_ = std::make_unique<Dropout>(DropoutOptions{options.dropout, seed * 1000003ULL + 7});
   register_module("pe.drop", *pos_dropout_);
   for (int i = 0; i < options.layers; ++i) {
-    const TransformerEncoderLayerOptions lo{options.d_model, options.heads, options.ff,
-                                            options.dropout, seed * 1009ULL + std::uint64_t(i) + 1};
-    layers_.push_back(std::make_unique<TransformerEncoderLayer>(lo, rng));
+    layers_.push_back(std::make_unique<TransformerEncoderLayer>(layer_options(options, seed, i), rng));
     register_module("encoder.layers." + std::to_string(i), *layers_.back());
   }
   for (std::size_t f = 0; f < io.finger_sizes.size(); ++f) {
-    heads_.push_back(
-        std::make_unique<Head>(options.d_model, options.head_hidden, io.finger_sizes[f], rng));
-    register_module("heads." + std::to_string(f), *heads_.back());
+    heads_.push_back(std::make_unique<Sequential>(transformer_head_layers(options, io.finger_sizes[f], rng)));
+    register_module("heads." + std::to_string(f), *heads_.back(), ModuleRole::kHead);
   }
   if (options.synergy_outputs > 0) {
-    const Index total = std::accumulate(io.finger_sizes.begin(), io.finger_sizes.end(), Index{0});
-    synergy_ = std::make_unique<Linear>(LinearOptions{total, options.synergy_outputs, true}, rng);
-    register_module("synergy", *synergy_);
+    synergy_ = std::make_unique<Linear>(synergy_options(options, io), rng);
+    register_module("synergy", *synergy_, ModuleRole::kHead);
   }
 }
 
@@ -165,14 +150,14 @@ Tensor HandTransformer::forward(const Tensor& x) {
   const Index batch = x.rows();
   // [B, 4T] and [B*T, 4] are the same row-major buffer: row b*T + t is frame t of sample b.
   Tensor h = seq == 1 ? x : reshape(x, batch * seq, io_.frame_inputs);
-  h = embed_->norm.forward(embed_->fc2.forward(gelu(embed_->fc1.forward(h))));
+  h = embed_->forward(h);
   h = pos_dropout_->forward(add_row_table(h, positions_));
   for (auto& layer : layers_) h = layer->forward(h, batch, seq);
   // The newest frame is the last row of each sample: columns (T-1)*D.. of the [B, T*D] view.
   if (seq > 1) h = slice_cols(reshape(h, batch, seq * d), (seq - 1) * d, d);
   std::vector<Tensor> outs;
   outs.reserve(heads_.size());
-  for (auto& head : heads_) outs.push_back(head->fc2.forward(gelu(head->fc1.forward(h))));
+  for (auto& head : heads_) outs.push_back(head->forward(h));
   Tensor y = outs.size() == 1 ? outs[0] : concat_cols(outs);
   return synergy_ ? synergy_->forward(y) : y;
 }
@@ -183,17 +168,7 @@ OnnxValue HandTransformer::lower_onnx(const OnnxValue& windows) const {
   OnnxValue h;
   {
     OnnxGraph::Scope s(g, "embed");
-    OnnxValue e;
-    {
-      OnnxGraph::Scope s0(g, "0");
-      e = lower_gelu_onnx(embed_->fc1.lower_onnx(windows));
-    }
-    {
-      OnnxGraph::Scope s2(g, "2");
-      e = embed_->fc2.lower_onnx(e);
-    }
-    OnnxGraph::Scope s3(g, "3");
-    h = embed_->norm.lower_onnx(e);
+    h = embed_->lower_onnx(windows);
   }
   h = h + g.add_matrix("pe", positions_);  // [T, D] broadcasts over N
   for (std::size_t i = 0; i < layers_.size(); ++i) {
@@ -204,13 +179,7 @@ OnnxValue HandTransformer::lower_onnx(const OnnxValue& windows) const {
   std::vector<OnnxValue> outs;
   for (std::size_t f = 0; f < heads_.size(); ++f) {
     OnnxGraph::Scope s(g, "heads." + std::to_string(f));
-    OnnxValue y;
-    {
-      OnnxGraph::Scope s0(g, "mlp.0");
-      y = lower_gelu_onnx(heads_[f]->fc1.lower_onnx(h));
-    }
-    OnnxGraph::Scope s2(g, "mlp.2");
-    outs.push_back(heads_[f]->fc2.lower_onnx(y));
+    outs.push_back(heads_[f]->lower_onnx(h));
   }
   OnnxValue y = onnx_concat(outs, 1);
   if (synergy_) {

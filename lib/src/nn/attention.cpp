@@ -44,6 +44,11 @@ MultiheadAttention::MultiheadAttention(const MultiheadAttentionOptions& options,
   register_module("out_proj", out_proj_);
 }
 
+double MultiheadAttention::parameter_count(const MultiheadAttentionOptions& o) {
+  const LinearOptions projection{o.d_model, o.d_model, true};
+  return 4 * Linear::parameter_count(projection);  // q, k, v (as wq/bq, ...) and out_proj
+}
+
 Tensor MultiheadAttention::forward(const Tensor& x, Index batch, Index seq) {
   if (x.cols() != options_.d_model) {
     throw_shape_error("MultiheadAttention", "x", x.shape(), "wq", wq_.shape(),

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <vector>
 
+#include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
 #include "handretarget/core/ops/norm.h"
 
 namespace handretarget {
@@ -17,9 +19,29 @@ BatchNorm1d::BatchNorm1d(const BatchNormOptions& options)
   register_buffer("running_var", &running_var_);
 }
 
+LayerSpec BatchNorm1d::spec(std::string name, const BatchNormOptions& options) {
+  return {std::move(name), parameter_count(options), [options] { return std::make_unique<BatchNorm1d>(options); }};
+}
+
 Tensor BatchNorm1d::forward(const Tensor& x) {
   return batch_norm(x, weight_, bias_, running_mean_, running_var_, is_training(),
                     options_.momentum, options_.eps);
+}
+
+void BatchNorm1d::check_values(const std::string& path) const {
+  // eps is fixed at construction today, not read from a file; this guards the day it becomes an
+  // option.
+  if (!(std::isfinite(options_.eps) && options_.eps > 0.0f)) {
+    throw ParseError("BatchNorm " + path + " has eps " + format_float(options_.eps) + "; it must be finite and > 0");
+  }
+  for (Index c = 0; c < running_var_.size(); ++c) {
+    const float v = running_var_.data()[c];
+    if (!(v >= 0.0f)) {
+      throw ParseError("tensor '" + child_path(path, "running_var") + "' holds " + format_float(v) + " at index " +
+                       std::to_string(c) + ": a BatchNorm running variance must be >= 0");
+    }
+  }
+  Module::check_values(path);
 }
 
 OnnxValue BatchNorm1d::lower_onnx(const OnnxValue& x) const {

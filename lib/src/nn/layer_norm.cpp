@@ -1,9 +1,11 @@
 #include "handretarget/nn/layer_norm.h"
 
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "handretarget/core/errors.h"
+#include "handretarget/core/json_reader.h"
 #include "handretarget/core/ops/norm.h"
 
 namespace handretarget {
@@ -15,6 +17,17 @@ LayerNorm::LayerNorm(const LayerNormOptions& options) : options_(options) {
   }
   weight_ = register_parameter("weight", Tensor::constant(1, options.features, 1.0f));
   bias_ = register_parameter("bias", Tensor::zeros(1, options.features));
+}
+
+void LayerNorm::check_values(const std::string& path) const {
+  if (!(std::isfinite(options_.eps) && options_.eps > 0.0f)) {
+    throw ParseError("LayerNorm " + path + " has eps " + format_float(options_.eps) + "; it must be finite and > 0");
+  }
+  Module::check_values(path);
+}
+
+LayerSpec LayerNorm::spec(std::string name, const LayerNormOptions& options) {
+  return {std::move(name), parameter_count(options), [options] { return std::make_unique<LayerNorm>(options); }};
 }
 
 Tensor LayerNorm::forward(const Tensor& x) const {

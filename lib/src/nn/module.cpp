@@ -2,6 +2,13 @@
 
 namespace handretarget {
 
+namespace {
+// The prefix of a child's keys: "" for a transparent child.
+std::string child_prefix(const std::string& prefix, const std::string& name) {
+  return name.empty() ? prefix : prefix + name + ".";
+}
+}  // namespace
+
 Tensor& Module::register_parameter(std::string name, Tensor t) {
   t.set_requires_grad(true);
   params_.emplace_back(std::move(name), std::move(t));
@@ -16,13 +23,34 @@ Matrix& Module::register_buffer(std::string name, Matrix* m) {
 void Module::collect_parameters(const std::string& prefix,
                                 std::vector<std::pair<std::string, Tensor>>& out) const {
   for (const auto& [name, t] : params_) out.emplace_back(prefix + name, t);
-  for (const auto& [name, child] : children_) child->collect_parameters(prefix + name + ".", out);
+  for (const Child& c : children_) c.module->collect_parameters(child_prefix(prefix, c.name), out);
+}
+
+void Module::collect_head_parameters(const std::string& prefix,
+                                     std::vector<std::pair<std::string, Tensor>>& out) const {
+  for (const Child& c : children_) {
+    if (c.role == ModuleRole::kHead) {
+      c.module->collect_parameters(child_prefix(prefix, c.name), out);
+    } else {
+      c.module->collect_head_parameters(child_prefix(prefix, c.name), out);
+    }
+  }
+}
+
+std::vector<std::pair<std::string, Tensor>> Module::named_head_parameters() const {
+  std::vector<std::pair<std::string, Tensor>> out;
+  collect_head_parameters("", out);
+  return out;
+}
+
+void Module::check_values(const std::string& path) const {
+  for (const Child& c : children_) c.module->check_values(child_path(path, c.name));
 }
 
 void Module::collect_buffers(const std::string& prefix,
                              std::vector<std::pair<std::string, Matrix*>>& out) {
   for (const auto& [name, m] : buffers_) out.emplace_back(prefix + name, m);
-  for (const auto& [name, child] : children_) child->collect_buffers(prefix + name + ".", out);
+  for (const Child& c : children_) c.module->collect_buffers(child_prefix(prefix, c.name), out);
 }
 
 std::vector<std::pair<std::string, Tensor>> Module::named_parameters() const {
@@ -58,7 +86,7 @@ std::size_t Module::parameter_count() const {
 
 void Module::train(bool on) {
   training_ = on;
-  for (auto& [name, child] : children_) child->train(on);
+  for (const Child& c : children_) c.module->train(on);
 }
 
 void Module::zero_grad() const {

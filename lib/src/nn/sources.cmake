@@ -8,4 +8,5 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/layer_norm.cpp
   ${CMAKE_CURRENT_LIST_DIR}/attention.cpp
   ${CMAKE_CURRENT_LIST_DIR}/transformer_layer.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/sequential.cpp
 )

@@ -32,6 +32,12 @@ TransformerEncoderLayer::TransformerEncoderLayer(const TransformerEncoderLayerOp
   register_module("dropout2", dropout2_);
 }
 
+double TransformerEncoderLayer::parameter_count(const TransformerEncoderLayerOptions& o) {
+  return MultiheadAttention::parameter_count({o.d_model, o.heads, o.dropout, 0}) +
+         Linear::parameter_count({o.d_model, o.ff, true}) + Linear::parameter_count({o.ff, o.d_model, true}) +
+         2 * LayerNorm::parameter_count({o.d_model});
+}
+
 Tensor TransformerEncoderLayer::forward(const Tensor& x, Index batch, Index seq) {
   const Tensor a = dropout1_.forward(self_attn_.forward(x, batch, seq));
   const Tensor h = norm1_.forward(add(x, a));

@@ -9,6 +9,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/quote.h"
+#include "handretarget/data/encoding.h"
 #include "handretarget/io/atomic_file.h"
 #include "handretarget/train/losses.h"
 #include "handretarget/train/option_limits.h"

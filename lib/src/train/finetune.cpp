@@ -34,10 +34,6 @@ TrainConfig base_config(const TrainedModel& m) {
   return TrainConfig{};
 }
 
-bool is_head_parameter(const std::string& name) {
-  return name.rfind("out.", 0) == 0 || name.rfind("heads.", 0) == 0 || name.rfind("synergy.", 0) == 0;
-}
-
 nlohmann::json metrics_brief(const AngleMetrics& a) {
   return {{"rows", a.rows}, {"mae_deg", a.mae_deg}, {"geod_deg", a.geod_deg}, {"geod_deg_p95", a.geod_deg_p95}};
 }
@@ -94,11 +90,12 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
   report.train_rows = train.size();
   report.validation_rows = val.size();
 
+  // heads-only: the modules the architecture registered as heads (nn/module.h ModuleRole).
   std::vector<Tensor> params;
-  for (const auto& [name, t] : m.model->named_parameters()) {
-    if (o.freeze == Freeze::kNone || is_head_parameter(name)) params.push_back(t);
+  for (const auto& [name, t] : o.freeze == Freeze::kNone ? m.model->named_parameters() : m.model->named_head_parameters()) {
+    params.push_back(t);
   }
-  if (params.empty()) throw ConfigError("finetune: --freeze heads-only found no output-layer parameters in " + m.model->kind());
+  if (params.empty()) throw ConfigError("finetune: --freeze heads-only found no head modules in " + m.model->kind());
   for (const auto& t : params) report.trained_parameters += static_cast<std::size_t>(t.value().size());
 
   const TrainingLoss loss_fn(c, *m.encoding, m.scaler);

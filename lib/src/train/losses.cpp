@@ -11,14 +11,10 @@ namespace handretarget {
 
 bool loss_uses_geodesic(LossKind loss) { return loss == LossKind::kGeodesic || loss == LossKind::kMseGeodesic; }
 
-bool encoding_has_geodesic_loss(const std::string& encoding_name) {
-  return encoding_name == "rot6d" || encoding_name == "quat";
-}
-
 TrainingLoss::TrainingLoss(const TrainConfig& c, const TargetEncoding& encoding,
                            const StandardScaler& scaler)
-    : loss_(c.loss), rot6d_(encoding.name() == "rot6d"), geodesic_weight_(static_cast<float>(c.geodesic_weight)) {
-  if (loss_uses_geodesic(loss_) && !encoding_has_geodesic_loss(encoding.name())) {
+    : loss_(c.loss), geodesic_(encoding.geodesic_loss()), geodesic_weight_(static_cast<float>(c.geodesic_weight)) {
+  if (loss_uses_geodesic(loss_) && geodesic_ == nullptr) {
     throw ConfigError(std::string("training.loss: \"") + enum_name(loss_, kLossNames) +
                       "\" needs a rotation-valued encoding (encoding.name \"rot6d\" or \"quat\"), but the encoding is \"" +
                       encoding.name() + "\"");
@@ -48,7 +44,7 @@ Tensor TrainingLoss::operator()(const Tensor& pred, const Tensor& target) const 
   if (loss_ == LossKind::kMse) return mse(pred, target);
   const Tensor p = unstandardize(pred, mean_, scale_);
   const Tensor t = unstandardize(target.detach(), mean_, scale_);
-  const Tensor g = rot6d_ ? geodesic_loss_rot6d(p, t) : geodesic_loss_quat(p, t);
+  const Tensor g = geodesic_(p, t);
   if (loss_ == LossKind::kGeodesic) return g;
   return add(mse(pred, target), scale(g, geodesic_weight_));
 }
@@ -73,7 +69,7 @@ double TrainingLoss::evaluate(const Matrix& pred, const Matrix& target) const {
     const Index b = std::min(kBatch, pred.rows() - s);
     const Tensor p = unstandardize(Tensor(pred.middleRows(s, b)), mean_, scale_);
     const Tensor t = unstandardize(Tensor(target.middleRows(s, b)), mean_, scale_);
-    const Tensor g = rot6d_ ? geodesic_loss_rot6d(p, t) : geodesic_loss_quat(p, t);
+    const Tensor g = geodesic_(p, t);
     geo_sum += double(g.item()) * double(b);
   }
   const double geo = geo_sum / static_cast<double>(pred.rows());

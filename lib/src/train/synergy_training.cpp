@@ -66,7 +66,7 @@ SynergyObjective::SynergyObjective(const SynergyConfig& config, TrainedModel& m,
                                    const Eigen::MatrixXd& y_val)
     : config_(config), mode_(config.mode) {
   const int d = static_cast<int>(y_train.cols());
-  m.synergy_mode = config.mode_name();
+  m.synergy_mode = config.mode;
   m.pca.reset();
   m.autoencoder.reset();
   if (config.uses_pca()) {

@@ -48,6 +48,9 @@ constexpr const char* enum_name(E value, const EnumName<E> (&names)[N]) {
 
 // v as messages print it: integers without a fraction ("1000000"), others shortest ("2.5e-05").
 std::string format_number(double v);
+// A float32 value as messages print it: the shortest text that reads back as the same float
+// ("-0.25", "1e-05"), "nan", "inf".
+std::string format_float(float v);
 
 // A JSON value as an error message shows it: its compact dump in ASCII (other characters as
 // \uXXXX, invalid UTF-8 replaced), cut after max_chars with the full size after it:

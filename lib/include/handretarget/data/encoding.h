@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "handretarget/core/onnx_graph.h"
+#include "handretarget/core/tensor.h"
 #include "handretarget/data/hand_layout.h"
 
 namespace handretarget {
@@ -41,11 +42,21 @@ class TargetEncoding {
   virtual std::vector<int> finger_sizes() const = 0;
   // A name per encoded column, e.g. "Joint1Tx.sin", for reports.
   virtual std::vector<std::string> column_names() const = 0;
+  // The differentiable geodesic loss between the rotations this encoding's rows stand for:
+  // pred, target [n, n_encoded] (un-standardised) -> [1,1], the mean geodesic angle in radians
+  // over rows and joints. Null for an encoding whose rows are not rotations (the Euler
+  // encodings: docs/rotations.md says why there is no such loss for them).
+  using GeodesicLoss = Tensor (*)(const Tensor& pred, const Tensor& target);
+  virtual GeodesicLoss geodesic_loss() const { return nullptr; }
   virtual nlohmann::json to_json() const = 0;
 };
 
 // Builds an encoding from its JSON spec {"name": "...", ...} (a config's "encoding" or the model
 // file's). ConfigError naming the key for an unknown name or a bad field.
 std::unique_ptr<TargetEncoding> make_encoding(const HandLayout& layout, const nlohmann::json& spec);
+
+// Whether the registered encoding of that name (as configs and TargetEncoding::name() give it)
+// has a geodesic loss; false for a name that is not registered. For a config, before any data.
+bool encoding_has_geodesic_loss(const std::string& encoding_name);
 
 }  // namespace handretarget

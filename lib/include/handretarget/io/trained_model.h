@@ -19,6 +19,7 @@
 #include "handretarget/models/model.h"
 #include "handretarget/synergy/autoencoder.h"
 #include "handretarget/synergy/pca.h"
+#include "handretarget/synergy/synergy_mode.h"
 
 namespace handretarget {
 
@@ -27,11 +28,12 @@ struct TrainedModel {
   std::unique_ptr<TargetEncoding> encoding;
   StandardScaler scaler;  // on the encoded targets
   std::unique_ptr<Model> model;
-  // Synergies (train/synergy_config.h): "none", "pca-output" (the model predicts the first k PCA
-  // components of the scaled targets; outputs_to_scaled applies the inverse PCA), "pca-loss" or
-  // "ae-latent" (training-only: the model predicts scaled targets). The PCA is kept for
-  // pca-output and pca-loss, the frozen autoencoder for ae-latent; both are saved in the file.
-  std::string synergy_mode = "none";
+  // Synergies (train/synergy_config.h): none, pca-output (the model predicts the first k PCA
+  // components of the scaled targets; outputs_to_scaled applies the inverse PCA), pca-loss or
+  // ae-latent (training-only: the model predicts scaled targets). The PCA is kept for
+  // pca-output and pca-loss, the frozen autoencoder for ae-latent; both are saved in the file,
+  // the mode by its name.
+  SynergyMode synergy_mode = SynergyMode::kNone;
   std::optional<Pca> pca;
   std::unique_ptr<Autoencoder> autoencoder;
   // {"zscore_threshold": t, "filter": bool, "context": T} as used in training.
@@ -45,7 +47,7 @@ struct TrainedModel {
   bool header_protected = true;
 
   int context() const { return model->io().context; }
-  bool outputs_are_components() const { return synergy_mode == "pca-output"; }
+  bool outputs_are_components() const { return synergy_mode == SynergyMode::kPcaOutput; }
   // inputs:[N, 4*context] -> raw model outputs [N, outputs], eval mode, no graph, batched.
   Matrix predict_outputs(const Eigen::MatrixXd& inputs) const;
   // Model outputs -> encoded targets in the scaler's (standardised) space: the identity, or the

@@ -13,6 +13,7 @@
 #include "handretarget/nn/batch_norm.h"
 #include "handretarget/nn/dropout.h"
 #include "handretarget/nn/linear.h"
+#include "handretarget/nn/sequential.h"
 
 namespace handretarget {
 
@@ -32,7 +33,12 @@ struct FcnnOptions {
   nlohmann::json to_json() const;
 };
 
-// The parameter count of an Fcnn built from options and io, without building it.
+// The network as a list of layers: per hidden layer "fc<i>" (Linear with its LeakyReLU fused) and
+// "bn<i>" or "drop<i>", then "out" (the head). Linear weights are drawn from rng when built, in
+// this order; dropout streams derive from seed. ConfigError when options and io disagree.
+std::vector<LayerSpec> fcnn_layers(const FcnnOptions& options, const ModelIo& io, std::uint64_t seed, Rng& rng);
+// The parameter count of an Fcnn built from options and io, from its layer list, without
+// building it.
 double parameter_count(const FcnnOptions& options, const ModelIo& io);
 
 class Fcnn : public Model {
@@ -49,21 +55,23 @@ class Fcnn : public Model {
   // BatchNorm folded into the next one, dropout nothing.
   PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const override;
 
-  // Read access to the layers.
+  // Read access to the layers (views into the network's layer list).
   struct Block {
-    std::unique_ptr<Linear> linear;
-    std::unique_ptr<BatchNorm1d> norm;  // set when between is kBatchNorm
-    std::unique_ptr<Dropout> drop;      // set when between is kDropout
+    const Linear* linear = nullptr;
+    const BatchNorm1d* norm = nullptr;  // set when between is kBatchNorm
+    const Dropout* drop = nullptr;      // set when between is kDropout
   };
   const std::vector<Block>& blocks() const { return blocks_; }
   const Linear& output_layer() const { return *out_; }
+  const Sequential& layers() const { return *net_; }
   const FcnnOptions& options() const { return options_; }
 
  private:
   FcnnOptions options_;
   ModelIo io_;
+  std::unique_ptr<Sequential> net_;  // registered transparently: its layers' names are the model's
   std::vector<Block> blocks_;
-  std::unique_ptr<Linear> out_;
+  const Linear* out_ = nullptr;
 };
 
 }  // namespace handretarget

@@ -62,6 +62,9 @@ void build_within_budget(const std::string& what, double parameters, const std::
 // ConfigErrors naming them. Parameters are drawn from a generator seeded with seed.
 std::unique_ptr<Model> make_model(const nlohmann::json& options, const ModelIo& io,
                                   std::uint64_t seed);
+// The parameter count of the model make_model(options, io, seed) builds, from the registered
+// architecture's layer lists, without building it; ConfigError as make_model for bad options.
+double model_parameter_count(const nlohmann::json& options, const ModelIo& io);
 // Rebuilds from Model::architecture() (weights are then loaded by the model file).
 std::unique_ptr<Model> model_from_architecture(const nlohmann::json& architecture);
 

@@ -26,6 +26,7 @@
 #include "handretarget/nn/dropout.h"
 #include "handretarget/nn/layer_norm.h"
 #include "handretarget/nn/linear.h"
+#include "handretarget/nn/sequential.h"
 #include "handretarget/nn/transformer_layer.h"
 
 namespace handretarget {
@@ -45,7 +46,13 @@ struct TransformerOptions {
   nlohmann::json to_json() const;  // includes "type": "transformer"
 };
 
-// The parameter count of a HandTransformer built from options and io, without building it.
+// The per-frame embedding "0" Linear(in,E)+GELU, "2" Linear(E,D), "3" LayerNorm(D) (torch's
+// nn.Sequential indices), and one finger's head "mlp.0" Linear(D,H)+GELU, "mlp.2" Linear(H,out),
+// as layer lists; their Linear weights are drawn from rng when built.
+std::vector<LayerSpec> transformer_embed_layers(const TransformerOptions& options, Index in, Rng& rng);
+std::vector<LayerSpec> transformer_head_layers(const TransformerOptions& options, Index out, Rng& rng);
+// The parameter count of a HandTransformer built from options and io, from the layer lists and
+// the encoder layer's count, without building it.
 double parameter_count(const TransformerOptions& options, const ModelIo& io);
 
 // [T, D] table: row t, column 2i = sin(t / 10000^(2i/D)), column 2i+1 = cos of the same angle.
@@ -70,24 +77,9 @@ class HandTransformer : public Model {
   PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const override;
 
   // Read access to the layers.
-  struct Embed : Module {
-    Embed(const TransformerOptions& o, Index in, Rng& rng);
-    // x:[T, in] -> [T, D]
-    PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const;
-    Linear fc1;  // "0"
-    Linear fc2;  // "2"
-    LayerNorm norm;  // "3"
-  };
-  struct Head : Module {
-    Head(Index d_model, Index hidden, Index out, Rng& rng);
-    // x:[1, D] -> [1, out]
-    PlanValue lower_plan(PlanBuilder& b, const PlanValue& x) const;
-    Linear fc1;  // "mlp.0"
-    Linear fc2;  // "mlp.2"
-  };
-  const Embed& embed() const { return *embed_; }
+  const Sequential& embed() const { return *embed_; }  // transformer_embed_layers
   const std::vector<std::unique_ptr<TransformerEncoderLayer>>& layers() const { return layers_; }
-  const std::vector<std::unique_ptr<Head>>& heads() const { return heads_; }
+  const std::vector<std::unique_ptr<Sequential>>& heads() const { return heads_; }  // transformer_head_layers
   const Linear* synergy() const { return synergy_.get(); }  // null without a synergy layer
   const Matrix& positions() const { return positions_; }    // [context, d_model]
   const TransformerOptions& options() const { return options_; }
@@ -95,11 +87,11 @@ class HandTransformer : public Model {
  private:
   TransformerOptions options_;
   ModelIo io_;
-  std::unique_ptr<Embed> embed_;
+  std::unique_ptr<Sequential> embed_;
   Matrix positions_;
   std::unique_ptr<Dropout> pos_dropout_;
   std::vector<std::unique_ptr<TransformerEncoderLayer>> layers_;
-  std::vector<std::unique_ptr<Head>> heads_;
+  std::vector<std::unique_ptr<Sequential>> heads_;
   std::unique_ptr<Linear> synergy_;
 };
 

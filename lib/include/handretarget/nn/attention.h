@@ -27,6 +27,9 @@ struct MultiheadAttentionOptions {
 class MultiheadAttention : public Module {
  public:
   MultiheadAttention(const MultiheadAttentionOptions& options, Rng& rng);
+  // wq, wk, wv and their biases, and out_proj.
+  static double parameter_count(const MultiheadAttentionOptions& options);
+  using Module::parameter_count;  // the built module's count, beside the one from options
   // x:[B*T,D] -> [B*T,D]   self-attention within each sample (rows b*T .. b*T+T-1)
   Tensor forward(const Tensor& x, Index batch, Index seq);
   // x:[N, seq, D] -> [N, seq, D] (eval mode). seq = 1: out_proj(V x) (softmax over one key is

@@ -31,6 +31,9 @@ class TransformerEncoderLayer : public Module {
  public:
   // Draws self_attn, then linear1, then linear2 from rng.
   TransformerEncoderLayer(const TransformerEncoderLayerOptions& options, Rng& rng);
+  // Its parts' counts: self_attn, linear1, linear2, norm1, norm2.
+  static double parameter_count(const TransformerEncoderLayerOptions& options);
+  using Module::parameter_count;  // the built module's count, beside the one from options
   // x:[B*T,D] -> [B*T,D]
   Tensor forward(const Tensor& x, Index batch, Index seq);
   // x:[N, seq, D] -> [N, seq, D], eval mode (dropout is the identity).

@@ -23,7 +23,8 @@ namespace handretarget {
 
 enum class Freeze {
   kNone,       // every weight trains
-  kHeadsOnly,  // only the output layers: the FCNN's "out", the Transformer's "heads.*" and "synergy.*"
+  kHeadsOnly,  // only the modules the architecture registers as heads (ModuleRole::kHead): the
+               // FCNN's output layer, the Transformer's per-finger heads and synergy layer
 };
 inline constexpr EnumName<Freeze> kFreezeNames[] = {{Freeze::kNone, "none"}, {Freeze::kHeadsOnly, "heads-only"}};
 

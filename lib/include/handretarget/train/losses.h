@@ -11,8 +11,9 @@
 //                   first (x * scale + mean), because Gram-Schmidt and normalisation are not
 //                   invariant to a per-column affine map.
 //   "mse+geodesic"  plain mse + geodesic_weight * geodesic.
-// The geodesic losses need a rotation-valued encoding (rot6d or quat). With euler-sincos or
-// euler-raw they are a ConfigError, not a silent fallback: see docs/rotations.md for why.
+// The geodesic is the encoding's own (TargetEncoding::geodesic_loss: rot6d and quat have one).
+// With euler-sincos or euler-raw, which have none, a geodesic loss is a ConfigError, not a
+// silent fallback: see docs/rotations.md for why.
 // Shapes: pred, target [n, n_encoded] -> [1,1].
 #pragma once
 
@@ -27,9 +28,6 @@ namespace handretarget {
 
 // Whether training.loss is a geodesic loss ("geodesic" or "mse+geodesic").
 bool loss_uses_geodesic(LossKind loss);
-// Whether an encoding (by name, as configs and TargetEncoding::name() give it) has a
-// differentiable geodesic loss: "rot6d" and "quat".
-bool encoding_has_geodesic_loss(const std::string& encoding_name);
 
 class TrainingLoss {
  public:
@@ -47,7 +45,7 @@ class TrainingLoss {
 
  private:
   LossKind loss_;
-  bool rot6d_ = false;  // the geodesic is through Gram-Schmidt (rot6d), else quaternions
+  TargetEncoding::GeodesicLoss geodesic_ = nullptr;  // the encoding's own (data/encoding.h)
   RowVector mse_weights_;  // [1,m]
   RowVector mean_, scale_;
   float geodesic_weight_ = 1.0f;

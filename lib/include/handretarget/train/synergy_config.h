@@ -31,14 +31,10 @@
 
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/shape.h"
+#include "handretarget/synergy/synergy_mode.h"
 
 namespace handretarget {
 
-enum class SynergyMode { kNone, kPcaOutput, kPcaLoss, kAeLatent };
-inline constexpr EnumName<SynergyMode> kSynergyModeNames[] = {{SynergyMode::kNone, "none"},
-                                                              {SynergyMode::kPcaOutput, "pca-output"},
-                                                              {SynergyMode::kPcaLoss, "pca-loss"},
-                                                              {SynergyMode::kAeLatent, "ae-latent"}};
 
 struct SynergyConfig {
   SynergyMode mode = SynergyMode::kNone;
