@@ -1,11 +1,13 @@
 // handretarget-train: train a model on Unity glove logs, evaluate one, or write synthetic logs.
 // Thin: parses flags, calls the library, prints progress and figures. Errors end in one line
 // on stderr and a non-zero exit.
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/cli.h"
@@ -92,54 +94,72 @@ std::string fmt_seconds(double s) {
   return b;
 }
 
-void print_figures(const nlohmann::json& m) {
-  std::printf("  rows evaluated     %ld\n", m.value("rows", 0L));
-  std::printf("  test MSE (scaled)  %.6f\n", m.value("test_mse", 0.0));
-  std::printf("  MAE mean / worst   %.3f / %.3f deg\n", m.value("mae_deg", 0.0), m.value("mae_deg_worst", 0.0));
-  if (m.contains("geod_deg")) {
-    std::printf("  geodesic mean / p95 / worst joint  %.3f / %.3f / %.3f deg (%s)\n", m.value("geod_deg", 0.0),
-                m.value("geod_deg_p95", 0.0), m.value("geod_deg_worst", 0.0),
-                m.value("geod_deg_worst_joint", "").c_str());
+// What a run measured, as the figures are printed and plotted: the model's, and the Weart SDK
+// blend's on the same rows when training measured it.
+struct Figures {
+  const hr::HandLayout& layout;
+  const hr::ModelFigures& model;
+  const hr::AngleMetrics* baseline = nullptr;
+  const hr::PoseMetrics* baseline_poses = nullptr;
+  const std::vector<hr::EpochRecord>* history = nullptr;
+  std::string selection = "validation";  // the loss curve's second series
+};
+
+// "Joint1T": a joint as the metrics file names it (its logged columns without the axis letter).
+std::string joint_key(const hr::HandLayout& layout, int joint) {
+  const std::string c = layout.angle_column(3 * joint);
+  return c.substr(0, c.size() - 1);
+}
+
+void print_columns(const std::vector<std::pair<std::string, double>>& cells) {
+  int k = 0;
+  for (const auto& [name, v] : cells) std::printf("    %-10s %7.3f%s", name.c_str(), v, (++k % 3 == 0) ? "\n" : "");
+  if (k % 3 != 0) std::printf("\n");
+}
+
+void print_figures(const Figures& f) {
+  const hr::AngleMetrics& a = f.model.angles;
+  const hr::PoseMetrics& p = f.model.poses;
+  std::printf("  rows evaluated     %ld\n", a.rows);
+  std::printf("  test MSE (scaled)  %.6f\n", f.model.test_mse);
+  std::printf("  MAE mean / worst   %.3f / %.3f deg\n", a.mae_deg, a.mae_deg_worst);
+  if (!a.geod_deg_per_joint.empty()) {
+    std::printf("  geodesic mean / p95 / worst joint  %.3f / %.3f / %.3f deg (%s)\n", a.geod_deg, a.geod_deg_p95,
+                a.geod_deg_worst, a.geod_worst_joint >= 0 ? joint_key(f.layout, a.geod_worst_joint).c_str() : "");
   }
-  // null when the test rows are not consecutive frames (a random split)
-  if (m.contains("smoothness_true_deg") && m["smoothness_true_deg"].is_number() &&
-      m.contains("geod_smoothness_true_deg") && m["geod_smoothness_true_deg"].is_number()) {
+  // Not measured when the rows are not consecutive frames (a random split).
+  if (!std::isnan(a.smoothness_true_deg) && !std::isnan(a.geod_smoothness_true_deg)) {
     std::printf("  frame-to-frame change, predicted / recorded: Euler %.3f / %.3f deg, geodesic %.3f / %.3f deg\n",
-                m.value("smoothness_pred_deg", 0.0), m.value("smoothness_true_deg", 0.0),
-                m.value("geod_smoothness_pred_deg", 0.0), m.value("geod_smoothness_true_deg", 0.0));
+                a.smoothness_pred_deg, a.smoothness_true_deg, a.geod_smoothness_pred_deg, a.geod_smoothness_true_deg);
   }
-  if (m.contains("fingertip_mm")) {
+  if (p.rows > 0) {
     std::printf("  fingertip / joint position error  %.2f / %.2f mm (worst finger %s %.2f mm; docs/skeleton.md)\n",
-                m.value("fingertip_mm", 0.0), m.value("joint_mm", 0.0),
-                m.value("fingertip_mm_worst_finger", "").c_str(), m.value("fingertip_mm_worst", 0.0));
-    std::printf("  implausible poses, predicted / recorded  %.2f%% / %.2f%% of rows\n",
-                100.0 * m.value("implausible_share_pred", 0.0), 100.0 * m.value("implausible_share_true", 0.0));
+                p.fingertip_mm, p.joint_mm, f.layout.finger_name(p.fingertip_worst_finger).c_str(),
+                p.fingertip_mm_worst);
+    std::printf("  implausible poses, predicted / recorded  %.2f%% / %.2f%% of rows\n", 100.0 * p.implausible_pred,
+                100.0 * p.implausible_true);
   }
-  if (m.contains("baseline")) {
+  if (f.baseline != nullptr) {
     std::printf("  baseline (Weart SDK blend) MAE mean / worst  %.3f / %.3f deg, geodesic mean %.3f deg",
-                m["baseline"].value("mae_deg", 0.0), m["baseline"].value("mae_deg_worst", 0.0),
-                m["baseline"].value("geod_deg", 0.0));
-    if (m["baseline"].contains("fingertip_mm")) {
-      std::printf(", fingertip / joint %.2f / %.2f mm", m["baseline"].value("fingertip_mm", 0.0),
-                  m["baseline"].value("joint_mm", 0.0));
+                f.baseline->mae_deg, f.baseline->mae_deg_worst, f.baseline->geod_deg);
+    if (f.baseline_poses != nullptr && f.baseline_poses->rows > 0) {
+      std::printf(", fingertip / joint %.2f / %.2f mm", f.baseline_poses->fingertip_mm, f.baseline_poses->joint_mm);
     }
     std::printf("\n");
   }
   std::printf("  per-angle MAE (deg):\n");
-  int k = 0;
-  for (const auto& e : m["mae_deg_per_angle"]) {
-    std::printf("    %-10s %7.3f%s", e["angle"].get<std::string>().c_str(), e["mae_deg"].get<double>(),
-                (++k % 3 == 0) ? "\n" : "");
+  std::vector<std::pair<std::string, double>> cells;
+  for (std::size_t j = 0; j < a.mae_deg_per_angle.size(); ++j) {
+    cells.emplace_back(f.layout.angle_column(static_cast<int>(j)), a.mae_deg_per_angle[j]);
   }
-  if (k % 3 != 0) std::printf("\n");
-  if (m.contains("geod_deg_per_joint")) {
+  print_columns(cells);
+  if (!a.geod_deg_per_joint.empty()) {
     std::printf("  per-joint geodesic error (deg):\n");
-    k = 0;
-    for (const auto& e : m["geod_deg_per_joint"]) {
-      std::printf("    %-10s %7.3f%s", e["joint"].get<std::string>().c_str(), e["geod_deg"].get<double>(),
-                  (++k % 3 == 0) ? "\n" : "");
+    cells.clear();
+    for (std::size_t j = 0; j < a.geod_deg_per_joint.size(); ++j) {
+      cells.emplace_back(joint_key(f.layout, static_cast<int>(j)), a.geod_deg_per_joint[j]);
     }
-    if (k % 3 != 0) std::printf("\n");
+    print_columns(cells);
   }
 }
 
@@ -177,68 +197,50 @@ void check_paths(const std::vector<hr::PathArg>& inputs, std::vector<hr::PathArg
   }
 }
 
-void write_plots(const std::string& dir, const nlohmann::json& m) {
+void write_plots(const std::string& dir, const Figures& f) {
   fs::create_directories(hr::utf8_path(dir));
-  if (m.contains("history")) {
-    hr::Series tr{"train loss", {}, {}}, va{m.value("selection", "validation") + " loss", {}, {}};
-    for (const auto& h : m["history"]) {
-      tr.x.push_back(h["epoch"]);
-      tr.y.push_back(h["train_loss"]);
-      va.x.push_back(h["epoch"]);
-      va.y.push_back(h["val_loss"]);
+  if (f.history != nullptr) {
+    hr::Series tr{"train loss", {}, {}}, va{f.selection + " loss", {}, {}};
+    for (const hr::EpochRecord& h : *f.history) {
+      tr.x.push_back(h.epoch);
+      tr.y.push_back(h.train_loss);
+      va.x.push_back(h.epoch);
+      va.y.push_back(h.val_loss);
     }
     hr::write_file_atomically(hr::utf8_name(hr::utf8_path(dir) / kLossCurveSvg),
                               hr::line_chart_svg({tr, va}, {"Loss per epoch", "epoch", "loss (scaled space)", true}));
   }
-  std::vector<std::string> names;
-  std::vector<double> model, base;
-  for (const auto& e : m["mae_deg_per_angle"]) {
-    names.push_back(e["angle"]);
-    model.push_back(e["mae_deg"]);
-  }
-  std::vector<std::vector<double>> values{model};
+  const hr::AngleMetrics& a = f.model.angles;
+  std::vector<std::vector<double>> values{a.mae_deg_per_angle};
   std::vector<std::string> series{"model"};
-  if (m.contains("baseline")) {
-    for (const auto& e : m["baseline"]["mae_deg_per_angle"]) base.push_back(e["mae_deg"]);
-    values.push_back(base);
+  if (f.baseline != nullptr) {
+    values.push_back(f.baseline->mae_deg_per_angle);
     series.push_back("Weart SDK blend");
   }
   hr::write_file_atomically(hr::utf8_name(hr::utf8_path(dir) / kMaePerJointSvg),
-                            hr::bar_chart_svg(names, series, values, {"Per-angle MAE on the test rows", "MAE (deg)"}));
-  if (m.contains("geod_deg_per_joint")) {
+                            hr::bar_chart_svg(f.layout.angle_columns(), series, values,
+                                              {"Per-angle MAE on the test rows", "MAE (deg)"}));
+  if (!a.geod_deg_per_joint.empty()) {
     std::vector<std::string> joints;
-    std::vector<std::vector<double>> geod(series.size());
-    for (const auto& e : m["geod_deg_per_joint"]) {
-      joints.push_back(e["joint"]);
-      geod[0].push_back(e["geod_deg"]);
-    }
-    if (series.size() > 1) {
-      for (const auto& e : m["baseline"]["geod_deg_per_joint"]) geod[1].push_back(e["geod_deg"]);
-    }
+    for (std::size_t j = 0; j < a.geod_deg_per_joint.size(); ++j) joints.push_back(joint_key(f.layout, static_cast<int>(j)));
+    std::vector<std::vector<double>> geod{a.geod_deg_per_joint};
+    if (f.baseline != nullptr) geod.push_back(f.baseline->geod_deg_per_joint);
     hr::write_file_atomically(hr::utf8_name(hr::utf8_path(dir) / kGeodesicPerJointSvg),
                               hr::bar_chart_svg(joints, series, geod,
                                                 {"Per-joint geodesic error on the test rows", "geodesic error (deg)"}));
   }
-  if (m.contains("pose_mm_per_finger")) {
+  if (f.model.poses.rows > 0) {
     // Fingertip and joint error side by side per finger, for the model and the baseline.
     std::vector<std::string> fingers;
-    std::vector<std::vector<double>> mm(2 * series.size());
-    std::vector<std::string> mm_series;
-    for (const auto& s : series) {
-      mm_series.push_back(s + " fingertip");
-      mm_series.push_back(s + " joints");
+    for (int k = 0; k < f.layout.n_fingers(); ++k) fingers.push_back(f.layout.finger_name(k));
+    std::vector<std::vector<double>> mm{f.model.poses.fingertip_mm_per_finger, f.model.poses.joint_mm_per_finger};
+    std::vector<std::string> mm_series{"model fingertip", "model joints"};
+    if (f.baseline_poses != nullptr && f.baseline_poses->rows > 0) {
+      mm.push_back(f.baseline_poses->fingertip_mm_per_finger);
+      mm.push_back(f.baseline_poses->joint_mm_per_finger);
+      mm_series.push_back("Weart SDK blend fingertip");
+      mm_series.push_back("Weart SDK blend joints");
     }
-    for (std::size_t k = 0; k < series.size(); ++k) {
-      const nlohmann::json& src = k == 0 ? m : m["baseline"];
-      if (!src.contains("pose_mm_per_finger")) continue;
-      for (const auto& e : src["pose_mm_per_finger"]) {
-        if (k == 0) fingers.push_back(e["finger"]);
-        mm[2 * k].push_back(e["fingertip_mm"]);
-        mm[2 * k + 1].push_back(e["joint_mm"]);
-      }
-    }
-    std::erase_if(mm, [&](const std::vector<double>& v) { return v.size() != fingers.size(); });
-    mm_series.resize(mm.size());
     hr::write_file_atomically((fs::path(dir) / kPositionPerFingerSvg).string(),
                               hr::bar_chart_svg(fingers, mm_series, mm,
                                                 {"Per-finger position error on the test rows (docs/skeleton.md)",
@@ -333,13 +335,16 @@ int run_train(const TrainArgs& a) {
     std::fflush(stdout);
   };
   const hr::TrainResult res = hr::train_model(config, train, test, opts);
-  std::printf("done: best epoch %d, %.4f s per epoch (training only); model written to %s\n",
-              res.metrics["best_epoch"].get<int>(), res.metrics["s_per_epoch"].get<double>(), a.out.c_str());
-  std::printf("test figures (%s split, %ld training rows):\n", res.metrics["split"].get<std::string>().c_str(),
-              res.metrics["train_rows"].get<long>());
-  print_figures(res.metrics);
+  const hr::TrainReport& r = res.report;
+  std::printf("done: best epoch %d, %.4f s per epoch (training only); model written to %s\n", r.best_epoch,
+              r.s_per_epoch, a.out.c_str());
+  std::printf("test figures (%s split, %ld training rows):\n", hr::enum_name(r.split, hr::kSplitModeNames),
+              r.train_rows);
+  const Figures figures{res.model.layout, r.test, &r.baseline, &r.baseline_poses, &r.history,
+                        hr::enum_name(r.selection, hr::kSelectionNames)};
+  print_figures(figures);
   write_metrics(a.metrics, res.metrics);
-  if (!a.plots.empty()) write_plots(a.plots, res.metrics);
+  if (!a.plots.empty()) write_plots(a.plots, figures);
   return 0;
 }
 
@@ -359,20 +364,22 @@ int run_eval(const EvalArgs& a) {
     }
   }
   const auto recs = hr::load_recordings(a.data, csv_options(a.csv));
-  nlohmann::json m;
+  hr::EvalReport report;
   if (models.size() == 1) {
     std::printf("evaluating %s\n", models.front().summary().c_str());
-    m = hr::evaluate_model(models.front(), recs, a.filter);
+    report = hr::evaluation_report(models.front(), recs, a.filter);
   } else {
     std::printf("evaluating the chordal-mean ensemble of %zu models, the first %s\n", models.size(),
                 models.front().summary().c_str());
     std::vector<const hr::TrainedModel*> members;
     for (const auto& model : models) members.push_back(&model);
-    m = hr::evaluate_ensemble(members, a.models, recs, a.filter);
+    report = hr::ensemble_evaluation_report(members, a.models, recs, a.filter);
   }
-  print_figures(m);
-  write_metrics(a.metrics, m);
-  if (!a.plots.empty()) write_plots(a.plots, m);
+  const hr::HandLayout& layout = models.front().layout;
+  const Figures figures{layout, report.figures};
+  print_figures(figures);
+  write_metrics(a.metrics, report.to_json(layout));
+  if (!a.plots.empty()) write_plots(a.plots, figures);
   return 0;
 }
 

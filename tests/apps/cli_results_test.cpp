@@ -3,9 +3,12 @@
 // any figure is printed or any file written.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "apps/run_app.h"
 #include "handretarget/data/csv.h"
@@ -128,4 +131,36 @@ TEST_CASE("train with --test-data says that the config's own test split is not u
   const AppResult split = run_app(train_bin(), {"--config", cfg, "--data", a, "--epochs", "1", "--out", out + "2"});
   CHECK(split.code == 0);
   CHECK_THAT(split.err, !Catch::Contains("not used"));
+}
+
+TEST_CASE("eval prints and plots the figures its metrics file holds", "[apps][cli]") {
+  ScratchDir d("results-print");
+  const std::string csv = under(d, "x.csv"), metrics = under(d, "m.json"), plots = under(d, "plots");
+  write_recording(csv, synthesize({.fingers = 3, .rows = 120, .seed = 8}));
+  const AppResult r =
+      run_app(train_bin(), {"eval", "--model", small_fcnn_file(1), "--data", csv, "--metrics", metrics, "--plots", plots});
+  INFO("stdout: " << r.out << "\nstderr: " << r.err);
+  REQUIRE(r.code == 0);
+  std::ifstream in(metrics);
+  const nlohmann::json m = nlohmann::json::parse(in);
+  char line[200];
+  std::snprintf(line, sizeof line, "  rows evaluated     %ld\n", m["rows"].get<long>());
+  CHECK_THAT(r.out, Catch::Contains(line));
+  std::snprintf(line, sizeof line, "  MAE mean / worst   %.3f / %.3f deg\n", m["mae_deg"].get<double>(),
+                m["mae_deg_worst"].get<double>());
+  CHECK_THAT(r.out, Catch::Contains(line));
+  std::snprintf(line, sizeof line, "  geodesic mean / p95 / worst joint  %.3f / %.3f / %.3f deg (%s)\n",
+                m["geod_deg"].get<double>(), m["geod_deg_p95"].get<double>(), m["geod_deg_worst"].get<double>(),
+                m["geod_deg_worst_joint"].get<std::string>().c_str());
+  CHECK_THAT(r.out, Catch::Contains(line));
+  std::snprintf(line, sizeof line, "    %-10s %7.3f", m["mae_deg_per_angle"][0]["angle"].get<std::string>().c_str(),
+                m["mae_deg_per_angle"][0]["mae_deg"].get<double>());
+  CHECK_THAT(r.out, Catch::Contains(line));
+  CHECK(m["dropped_outliers"] == 0);
+  CHECK_FALSE(m.contains("ensemble_members"));
+  // No baseline and no loss curve in an evaluation; the per-angle and per-joint charts are there.
+  CHECK_THAT(r.out, !Catch::Contains("baseline"));
+  CHECK(fs::exists(fs::path(plots) / "mae_per_joint.svg"));
+  CHECK(fs::exists(fs::path(plots) / "geodesic_per_joint.svg"));
+  CHECK_FALSE(fs::exists(fs::path(plots) / "loss_curve.svg"));
 }

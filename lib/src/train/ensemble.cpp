@@ -61,8 +61,9 @@ bool same_weights(const TrainedModel& a, const TrainedModel& b) {
 }
 }  // namespace
 
-nlohmann::json evaluate_ensemble(const std::vector<const TrainedModel*>& models, const std::vector<std::string>& names,
-                                 const std::vector<Recording>& recordings, double zscore_threshold) {
+EvalReport ensemble_evaluation_report(const std::vector<const TrainedModel*>& models,
+                                      const std::vector<std::string>& names, const std::vector<Recording>& recordings,
+                                      double zscore_threshold) {
   if (models.empty()) throw ConfigError("eval: no model given");
   const TrainedModel& first = *models.front();
   const auto name = [&](std::size_t k) { return k < names.size() ? names[k] : "model " + std::to_string(k + 1); };
@@ -86,16 +87,21 @@ nlohmann::json evaluate_ensemble(const std::vector<const TrainedModel*>& models,
       }
     }
   }
-  std::size_t dropped = 0;
-  const Dataset d = evaluation_rows(first, recordings, zscore_threshold, dropped);
+  EvalReport r;
+  const Dataset d = evaluation_rows(first, recordings, zscore_threshold, r.dropped_outliers);
   std::vector<Eigen::MatrixXd> member_angles;
   member_angles.reserve(models.size());
   for (const TrainedModel* m : models) member_angles.push_back(m->predict_angles(d.inputs));
   const Eigen::MatrixXd mean = chordal_mean_angles(first.layout, member_angles);
-  nlohmann::json j = figures_from_angles(first, mean, d, published_mse_weights(first)).to_json(first.layout);
-  j["dropped_outliers"] = dropped;
-  j["ensemble_members"] = models.size();
-  return j;
+  r.figures = figures_from_angles(first, mean, d, published_mse_weights(first));
+  r.ensemble_members = models.size();
+  return r;
+}
+
+nlohmann::json evaluate_ensemble(const std::vector<const TrainedModel*>& models, const std::vector<std::string>& names,
+                                 const std::vector<Recording>& recordings, double zscore_threshold) {
+  const EvalReport r = ensemble_evaluation_report(models, names, recordings, zscore_threshold);
+  return r.to_json(models.front()->layout);
 }
 
 }  // namespace handretarget

@@ -418,14 +418,24 @@ ModelFigures figures_from_angles(const TrainedModel& m, const Eigen::MatrixXd& p
   return figures_of_predictions(m, m.angles_to_scaled(pred_angles), pred_angles, d.angles, segments_of(d), w);
 }
 
+EvalReport evaluation_report(const TrainedModel& model, const std::vector<Recording>& recordings,
+                             double zscore_threshold) {
+  EvalReport r;
+  const Dataset d = evaluation_rows(model, recordings, zscore_threshold, r.dropped_outliers);
+  // test_wmse with the published weights, whatever the model was trained with.
+  r.figures = figures_of(model, d.inputs, d.angles, segments_of(d), published_mse_weights(model));
+  return r;
+}
+
 nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recording>& recordings,
                               double zscore_threshold) {
-  std::size_t dropped = 0;
-  const Dataset d = evaluation_rows(model, recordings, zscore_threshold, dropped);
-  // test_wmse with the published weights, whatever the model was trained with.
-  nlohmann::json j =
-      figures_of(model, d.inputs, d.angles, segments_of(d), published_mse_weights(model)).to_json(model.layout);
-  j["dropped_outliers"] = dropped;
+  return evaluation_report(model, recordings, zscore_threshold).to_json(model.layout);
+}
+
+nlohmann::json EvalReport::to_json(const HandLayout& layout) const {
+  nlohmann::json j = figures.to_json(layout);
+  j["dropped_outliers"] = dropped_outliers;
+  if (ensemble_members > 0) j["ensemble_members"] = ensemble_members;
   return j;
 }
 

@@ -18,6 +18,7 @@
 #include "handretarget/data/csv.h"
 #include "handretarget/data/hand_layout.h"
 #include "handretarget/io/trained_model.h"
+#include "handretarget/train/trainer.h"
 
 namespace handretarget {
 
@@ -36,6 +37,10 @@ Eigen::MatrixXd chordal_mean_angles(const HandLayout& layout, const std::vector<
 // "ensemble_members". test_mse / test_wmse are the ensemble's angles re-encoded with the first
 // member's encoding and scaler (members trained on the same rows share them). ConfigError naming
 // the file when a member's fingers or context differ from the first's; names[i] names models[i].
+EvalReport ensemble_evaluation_report(const std::vector<const TrainedModel*>& models,
+                                      const std::vector<std::string>& names, const std::vector<Recording>& recordings,
+                                      double zscore_threshold = 0.0);
+// ensemble_evaluation_report(...).to_json(the first member's layout).
 nlohmann::json evaluate_ensemble(const std::vector<const TrainedModel*>& models, const std::vector<std::string>& names,
                                  const std::vector<Recording>& recordings, double zscore_threshold = 0.0);
 

@@ -98,8 +98,20 @@ nlohmann::json loss_curve_json(const std::vector<EpochRecord>& history);
 // if it cannot be).
 nlohmann::json file_records(const std::vector<std::string>& paths, const std::vector<Recording>& loaded = {});
 
-// Evaluates a model on every row of recordings (filtered only when zscore_threshold > 0):
-// ModelFigures::to_json plus "dropped_outliers" (what `eval --metrics` writes).
+// What an evaluation measured; to_json is what `eval --metrics` writes: ModelFigures::to_json
+// plus "dropped_outliers" (and "ensemble_members" for an ensemble).
+struct EvalReport {
+  ModelFigures figures;
+  std::size_t dropped_outliers = 0;
+  std::size_t ensemble_members = 0;  // 0: one model (train/ensemble.h gives the count)
+
+  nlohmann::json to_json(const HandLayout& layout) const;
+};
+
+// Evaluates a model on every row of recordings (filtered only when zscore_threshold > 0).
+EvalReport evaluation_report(const TrainedModel& model, const std::vector<Recording>& recordings,
+                             double zscore_threshold = 0.0);
+// evaluation_report(...).to_json(model.layout).
 nlohmann::json evaluate_model(const TrainedModel& model, const std::vector<Recording>& recordings,
                               double zscore_threshold = 0.0);
 
