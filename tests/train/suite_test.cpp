@@ -63,6 +63,24 @@ TEST_CASE("suite trains each config once, resumes, and writes a report", "[train
   CHECK(text.find("| sincos |") != std::string::npos);
   CHECK(text.find("pca-cumulative-variance.svg") != std::string::npos);
   CHECK(fs::exists(root / "out" / "svg" / "mae-per-angle-fcnn.svg"));
+  // Every part of the report, once each, in order; and the files its links name.
+  CHECK(text.rfind("# ", 0) == 0);  // the title first
+  std::size_t at = 0;
+  for (const char* part : {"## Best test figures per variant", "| Weart SDK blend (baseline) |", "## Runs",
+                           "## Selection-loss curves", "## PCA: cumulative explained variance",
+                           "## Per-angle MAE (degrees)", "### fcnn"}) {
+    INFO(part);
+    const std::size_t found = text.find(part, at);
+    REQUIRE(found != std::string::npos);
+    CHECK(text.find(part, found + 1) == std::string::npos);
+    at = found;
+  }
+  for (const char* svg : {"loss-fcnn-sincos.svg", "loss-fcnn-pca-output-30.svg", "val-loss-fcnn.svg",
+                          "pca-cumulative-variance.svg"}) {
+    INFO(svg);
+    CHECK(text.find(std::string("svg/") + svg) != std::string::npos);
+    CHECK(fs::exists(root / "out" / "svg" / svg));
+  }
   // Second call: everything is skipped; --only narrows the selection.
   o.only = "sincos";
   runs = run_suite(o);
