@@ -222,7 +222,9 @@ void write_plots(const std::string& dir, const Figures& f) {
                                               {"Per-angle MAE on the test rows", "MAE (deg)"}));
   if (!a.geod_deg_per_joint.empty()) {
     std::vector<std::string> joints;
-    for (std::size_t j = 0; j < a.geod_deg_per_joint.size(); ++j) joints.push_back(joint_key(f.layout, static_cast<int>(j)));
+    for (std::size_t j = 0; j < a.geod_deg_per_joint.size(); ++j) {
+      joints.push_back(joint_key(f.layout, static_cast<int>(j)));
+    }
     std::vector<std::vector<double>> geod{a.geod_deg_per_joint};
     if (f.baseline != nullptr) geod.push_back(f.baseline->geod_deg_per_joint);
     hr::write_file_atomically(hr::utf8_name(hr::utf8_path(dir) / kGeodesicPerJointSvg),

@@ -247,7 +247,9 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
   // Every state entry must be present exactly once with its shape; nothing extra.
   auto state = m.model->named_state();
   if (m.autoencoder) {
-    for (auto& [key, ptr] : m.autoencoder->named_state()) state.emplace_back(std::string(kAutoencoderRoot) + "." + key, ptr);
+    for (auto& [key, ptr] : m.autoencoder->named_state()) {
+      state.emplace_back(std::string(kAutoencoderRoot) + "." + key, ptr);
+    }
   }
   std::set<std::string> expected;
   for (auto& [key, ptr] : state) expected.insert(key);

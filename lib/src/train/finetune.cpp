@@ -92,9 +92,8 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
 
   // heads-only: the modules the architecture registered as heads (nn/module.h ModuleRole).
   std::vector<Tensor> params;
-  for (const auto& [name, t] : o.freeze == Freeze::kNone ? m.model->named_parameters() : m.model->named_head_parameters()) {
-    params.push_back(t);
-  }
+  const auto trained = o.freeze == Freeze::kNone ? m.model->named_parameters() : m.model->named_head_parameters();
+  for (const auto& [name, t] : trained) params.push_back(t);
   if (params.empty()) throw ConfigError("finetune: --freeze heads-only found no head modules in " + m.model->kind());
   for (const auto& t : params) report.trained_parameters += static_cast<std::size_t>(t.value().size());
 
