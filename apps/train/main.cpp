@@ -63,8 +63,8 @@ struct EvalArgs {
   CsvArgs csv;
 };
 struct FinetuneArgs {
-  std::string model, out, metrics, freeze = "none";
-  std::vector<std::string> data;
+  std::string model, out, metrics, freeze = "none", validation_mode = "blocks";
+  std::vector<std::string> data, base_data;
   hr::FinetuneOptions o;
   bool quiet = false;
   CsvArgs csv;
@@ -380,6 +380,7 @@ int run_finetune(FinetuneArgs& a) {
   {
     std::vector<hr::PathArg> inputs = {{"--model", a.model}};
     add_inputs("--data", a.data, inputs);
+    add_inputs("--base-data", a.base_data, inputs);
     check_paths(inputs, {{"--out", a.out}, {"--out", hr::partial_model_path(a.out)}, {"--metrics", a.metrics}}, "");
   }
   // Read once: the lineage hashes the bytes loaded, which a pipe could not give twice.
@@ -393,7 +394,12 @@ int run_finetune(FinetuneArgs& a) {
     for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
   hr::FinetuneOptions& o = a.o;
+  if (!a.base_data.empty()) {
+    o.base_data = hr::load_recordings(a.base_data, csv_options(a.csv));
+    o.base_data_paths = a.base_data;
+  }
   o.freeze = a.freeze == "heads-only" ? hr::Freeze::kHeadsOnly : hr::Freeze::kNone;
+  o.validation = a.validation_mode == "tail" ? hr::FinetuneValidation::kTail : hr::FinetuneValidation::kBlocks;
   o.out_path = a.out;
   o.base_path = a.model;
   o.data_paths = a.data;
@@ -404,14 +410,17 @@ int run_finetune(FinetuneArgs& a) {
                 r.val_loss, r.improved ? " *" : "  ", r.epoch_seconds);
     std::fflush(stdout);
   };
-  std::printf("fine-tuning %s on %zu file(s), %d epochs, lr %g, freeze %s\n", base.summary().c_str(), data.size(),
-              o.epochs, o.lr, a.freeze.c_str());
+  std::printf("fine-tuning %s on %zu file(s), %d epochs, lr %g, freeze %s, rehearsal %g, l2sp %g, min gain %g\n",
+              base.summary().c_str(), data.size(), o.epochs, o.lr, a.freeze.c_str(), o.rehearsal, o.l2sp, o.min_gain);
   const hr::FinetuneResult res = hr::finetune_model(std::move(base), data, o);
   const hr::FinetuneReport& r = res.report;
-  std::printf("done in %.1f s: %ld training rows, %ld validation rows (the last %g of each file), %zu trained "
-              "parameters; best epoch %d%s; model written to %s\n",
-              r.seconds, r.train_rows, r.validation_rows, o.validation_fraction, r.trained_parameters, r.best_epoch,
-              r.best_epoch == 0 ? " (no epoch beat the base model: its weights are kept)" : "", a.out.c_str());
+  std::printf("done in %.1f s: %ld training rows, %ld validation rows (%g of each file, %s), %zu trained "
+              "parameters; best epoch %d, blend weight %g%s; model written to %s\n",
+              r.seconds, r.train_rows, r.validation_rows, o.validation_fraction, a.validation_mode.c_str(),
+              r.trained_parameters, r.best_epoch, r.blend_weight,
+              r.blend_weight == 0.0 ? " (not clearly better than the base on validation: the base weights are kept)"
+                                    : "",
+              a.out.c_str());
   std::printf("  validation geodesic mean: base %.3f deg -> fine-tuned %.3f deg; MAE %.3f -> %.3f deg\n",
               r.base_validation.geod_deg, r.validation.geod_deg, r.base_validation.mae_deg, r.validation.mae_deg);
   write_metrics(a.metrics, r.to_json(res.model.layout));
@@ -558,10 +567,45 @@ void define_finetune(CLI::App& cmd, FinetuneArgs& a) {
   cmd.add_option("--freeze", a.freeze, "none: train every weight; heads-only: only the output layer(s)")
       ->capture_default_str()
       ->check(CLI::IsMember({"none", "heads-only"}));
-  cmd.add_option("--validation", a.o.validation_fraction, "the tail fraction of each new file validated on")
+  cmd.add_option("--validation", a.o.validation_fraction, "the fraction of each new file validated on")
       ->capture_default_str()
       ->type_name("F")
       ->transform(hr::cli::in_range(0.01, 0.9));
+  cmd.add_option("--validation-mode", a.validation_mode,
+                 "blocks: time blocks spread over each file; tail: the last rows of each file")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"blocks", "tail"}));
+  cmd.add_option("--validation-block", a.o.validation_block_rows, "rows per validation time block (blocks mode)")
+      ->capture_default_str()
+      ->type_name("N")
+      ->transform(hr::cli::in_range(1L, 1000000L));
+  cmd.add_option("--rehearsal", a.o.rehearsal,
+                 "rehearsal rows per new row in every batch (the base's own predictions, and --base-data); 0: none")
+      ->capture_default_str()
+      ->type_name("R")
+      ->transform(hr::cli::in_range(0.0, 100.0));
+  cmd.add_option("--distill-rows", a.o.distill_rows,
+                 "glove inputs spread over [0, 1] labelled by the base model, in the rehearsal pool")
+      ->capture_default_str()
+      ->type_name("N")
+      ->transform(hr::cli::in_range(0L, 10000000L));
+  cmd.add_option("--base-data", a.base_data, "recordings the base was trained on, added to the rehearsal pool")
+      ->type_name("BASE.csv");
+  cmd.add_option("--l2sp", a.o.l2sp, "L2-SP strength: a penalty on the squared distance to the base weights")
+      ->capture_default_str()
+      ->type_name("A")
+      ->transform(hr::cli::in_range(0.0, 1e6));
+  cmd.add_option("--min-gain", a.o.min_gain,
+                 "keep the tuned model only if its validation loss is this fraction below the base's")
+      ->capture_default_str()
+      ->type_name("G")
+      ->transform(hr::cli::in_range(0.0, 0.99));
+  cmd.add_option("--blend", a.o.blend_weights,
+                 "weights w in (0, 1] of base + w (tuned - base) the guard tries on validation")
+      ->capture_default_str()
+      ->type_name("W")
+      ->delimiter(',')
+      ->transform(hr::cli::in_range(1e-6, 1.0));
   cmd.add_option("--seed", a.o.seed, "batch order")->capture_default_str()->transform(
       hr::cli::in_range<std::uint64_t>(0, kMaxSeed));
   cmd.add_option("--metrics", a.metrics, "write the validation figures and loss curve as JSON here")

@@ -113,6 +113,7 @@ TEST_CASE("finetune validates on the time split's test block: its boundary rows"
   const TrainedModel base = small_base(synth3(1200, 7));
   FinetuneOptions o;
   o.epochs = 1;
+  o.validation = FinetuneValidation::kTail;
   const FinetuneResult r = finetune_model(load_trained_model_copy(base), {other_user(1001, 14)}, o);
   CHECK(r.report.validation_rows == 200);
   CHECK(r.report.train_rows == 801);

@@ -10,6 +10,7 @@ target_sources(handretarget_tests PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/suite_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/rotation_e2e_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/finetune_test.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/finetune_safety_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/weight_average_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/augment_test.cpp
   ${CMAKE_CURRENT_LIST_DIR}/ensemble_test.cpp

@@ -20,6 +20,12 @@ void check_options(const SplitOptions& o) {
   if (!in_unit(o.val_fraction, true)) {
     throw ConfigError("split: validation_fraction must be in [0, 1), got " + std::to_string(o.val_fraction));
   }
+  if (o.mode == SplitMode::kBlocks && o.block_rows < 1) {
+    throw ConfigError("split: block_rows must be at least 1, got " + std::to_string(o.block_rows));
+  }
+  if (o.mode == SplitMode::kBlocks && o.val_fraction != 0.0) {
+    throw ConfigError("split: the time-block split has no validation part (validation_fraction must be 0)");
+  }
 }
 
 std::size_t rounded(std::size_t n, double fraction) {
@@ -72,6 +78,11 @@ Split split_rows(const Dataset& data, const std::vector<long>& rows, const Split
     s.test = draw(s.train, o.test_fraction, rng);
   } else if (o.mode == SplitMode::kTime) {
     for (long i : rows) (position(i) >= 1.0 - o.test_fraction ? s.test : s.train).push_back(i);
+  } else if (o.mode == SplitMode::kBlocks) {
+    for (long i : rows) {
+      const double b = static_cast<double>(data.row_in_file[i] / o.block_rows);
+      (std::floor((b + 1.0) * o.test_fraction) > std::floor(b * o.test_fraction) ? s.test : s.train).push_back(i);
+    }
   } else {
     s.train = rows;
   }

@@ -54,11 +54,13 @@ EpochLoopResult run_epoch_loop(Module& module, Adam& adam, const Matrix& x, cons
       }
       adam.zero_grad();
       if (options.prepare_inputs) options.prepare_inputs(xb);
+      if (options.extend_batch) options.extend_batch(xb, yb);
       const float lv = step.run(xb, yb, loss);
       if (!std::isfinite(lv)) {
         throw TrainingError("epoch " + std::to_string(epoch) + ", batch " + std::to_string(s / bs + 1) +
                             ": the training loss is " + std::to_string(lv) + "; try a lower lr");
       }
+      if (options.before_step) options.before_step();
       adam.step();
       if (options.after_step) options.after_step();
       loss_sum += double(lv) * double(b);

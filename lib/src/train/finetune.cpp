@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
+#include <optional>
 
 #include "handretarget/core/errors.h"
 #include "handretarget/core/json_reader.h"
@@ -12,6 +14,7 @@
 #include "handretarget/io/model_checkpoint.h"
 #include "handretarget/io/sha256.h"
 #include "handretarget/train/epoch_loop.h"
+#include "handretarget/train/finetune_safety.h"
 #include "handretarget/train/losses.h"
 #include "handretarget/train/metrics.h"
 
@@ -36,6 +39,76 @@ TrainConfig base_config(const TrainedModel& m) {
 
 bool is_head_parameter(const std::string& name) {
   return name.rfind("out.", 0) == 0 || name.rfind("heads.", 0) == 0 || name.rfind("synergy.", 0) == 0;
+}
+
+// The validation split of the new recordings' rows (FinetuneOptions::validation).
+SplitOptions validation_split(const FinetuneOptions& o) {
+  if (o.validation == FinetuneValidation::kTail) {
+    return {.mode = SplitMode::kTime, .test_fraction = o.validation_fraction, .val_fraction = 0.0};
+  }
+  return {.mode = SplitMode::kBlocks, .test_fraction = o.validation_fraction, .val_fraction = 0.0,
+          .block_rows = o.validation_block_rows};
+}
+
+std::string validation_text(const FinetuneOptions& o) {
+  if (o.validation == FinetuneValidation::kTail) {
+    return "the last " + format_number(o.validation_fraction) + " of each new recording, in time order";
+  }
+  return "time blocks of " + std::to_string(o.validation_block_rows) + " rows, one in every " +
+         format_number(1.0 / o.validation_fraction) + " of each new recording";
+}
+
+void check_safety_options(const FinetuneOptions& o) {
+  if (!(o.rehearsal >= 0.0 && o.rehearsal <= 100.0)) throw ConfigError("finetune: --rehearsal must be in [0, 100]");
+  if (!(o.distill_rows >= 0 && o.distill_rows <= 10000000)) {
+    throw ConfigError("finetune: --distill-rows must be in 0..10000000");
+  }
+  if (!(o.l2sp >= 0.0 && o.l2sp <= 1e6)) throw ConfigError("finetune: --l2sp must be in [0, 1e6]");
+  if (!(o.min_gain >= 0.0 && o.min_gain < 1.0)) throw ConfigError("finetune: --min-gain must be in [0, 1)");
+  if (o.validation == FinetuneValidation::kBlocks && o.validation_block_rows < 1) {
+    throw ConfigError("finetune: --validation-block must be at least 1 row");
+  }
+  if (o.blend_weights.empty()) throw ConfigError("finetune: --blend needs at least one weight");
+  for (double w : o.blend_weights) {
+    if (!(w > 0.0 && w <= 1.0)) throw ConfigError("finetune: every --blend weight must be in (0, 1]");
+  }
+  if (o.rehearsal > 0.0 && o.distill_rows == 0 && o.base_data.empty()) {
+    throw ConfigError("finetune: --rehearsal needs rehearsal rows: --distill-rows above 0 or --base-data");
+  }
+}
+
+// The rehearsal pool: glove inputs spread over the input range with the base model's own
+// outputs as targets, then the base recordings' rows with their recorded targets.
+std::pair<Matrix, Matrix> rehearsal_pool(const TrainedModel& m, const FinetuneOptions& o, Index input_cols) {
+  const int context = m.context();
+  Eigen::MatrixXd x(0, input_cols);
+  Eigen::MatrixXd y;
+  if (o.distill_rows > 0) {
+    x = spread_glove_inputs(o.distill_rows, static_cast<int>(input_cols / context), context, o.seed ^ 0xd1571ULL);
+    y = m.outputs_to_scaled(m.predict_outputs(x));
+  }
+  if (!o.base_data.empty()) {
+    for (const auto& r : o.base_data) {
+      if (!(r.layout == m.layout)) {
+        throw ConfigError("finetune: --base-data " + r.source + " has fingers " + r.layout.letters() +
+                          " but the base model has " + m.layout.letters());
+      }
+    }
+    RowPlan plan;
+    plan.context = context;
+    const Dataset d = prepare_rows(o.base_data, {}, plan).test;
+    const Eigen::MatrixXd yb = m.angles_to_scaled(d.angles);
+    Eigen::MatrixXd xs(x.rows() + d.size(), input_cols), ys(x.rows() + d.size(), yb.cols());
+    if (x.rows() > 0) {
+      xs.topRows(x.rows()) = x;
+      ys.topRows(x.rows()) = y;
+    }
+    xs.bottomRows(d.size()) = d.inputs;
+    ys.bottomRows(d.size()) = yb;
+    x = std::move(xs);
+    y = std::move(ys);
+  }
+  return {x.cast<float>(), y.cast<float>()};
 }
 
 nlohmann::json metrics_brief(const AngleMetrics& a) {
@@ -64,17 +137,18 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
                       "fine-tuning supports models that predict the scaler's columns (synergy none, pca-loss, "
                       "ae-latent)");
   }
+  check_safety_options(o);
   TrainConfig c = base_config(m);
   c.adam.lr = static_cast<float>(o.lr);
 
   // The base model's mapping, unchanged: windows of its context, targets through its encoding
   // and scaler. Only the outlier filter's statistics come from the new training rows, as a
   // training run takes them from its own.
-  // Validation is the time split's test block (data/split.h): the last validation_fraction of
-  // each recording.
+  // Validation is the split's test part (data/split.h): time blocks spread over each recording,
+  // or its last validation_fraction.
   RowPlan plan;
   plan.context = m.context();
-  plan.split = SplitOptions{.mode = SplitMode::kTime, .test_fraction = o.validation_fraction, .val_fraction = 0.0};
+  plan.split = validation_split(o);
   const double threshold = m.preprocessing.value("zscore_threshold", 0.0);
   plan.filter = {.enabled = m.preprocessing.value("filter", false) && threshold > 0.0, .threshold = threshold,
                  .statistics = FilterStatistics::kTrainingRows, .test_rows = true};
@@ -84,8 +158,7 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
   if (rows.train.size() < std::max(2, c.batch_size) || rows.test.size() == 0) {
     throw ConfigError("finetune: the new data gives " + std::to_string(rows.train.size()) + " training and " +
                       std::to_string(rows.test.size()) + " validation rows (of " + std::to_string(rows.windows) +
-                      " rows, the last " + format_number(o.validation_fraction) +
-                      " of each file for validation; the base model's outlier filter dropped " +
+                      " rows, " + validation_text(o) + " for validation; the base model's outlier filter dropped " +
                       std::to_string(report.dropped_outliers) + "); it needs at least " +
                       std::to_string(std::max(2, c.batch_size)) + " and 1: give more rows or change --validation");
   }
@@ -134,7 +207,13 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
       {"epochs", o.epochs},
       {"lr", o.lr},
       {"seed", o.seed},
-      {"validation", "the last " + format_number(o.validation_fraction) + " of each new recording, in time order"},
+      {"validation", validation_text(o)},
+      {"rehearsal", o.rehearsal},
+      {"distill_rows", o.rehearsal > 0.0 ? o.distill_rows : 0},
+      {"base_data_files", o.base_data.empty() ? nlohmann::json::array() : file_records(o.base_data_paths, o.base_data)},
+      {"l2sp", o.l2sp},
+      {"min_gain", o.min_gain},
+      {"blend_weights", o.blend_weights},
       {"train_rows", report.train_rows},
       {"validation_rows", report.validation_rows}};
   const nlohmann::json base_training = m.training;
@@ -152,6 +231,14 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
     }
   } checkpoint(o, m, lineage);
 
+  std::optional<RehearsalMix> rehearsal;
+  if (o.rehearsal > 0.0) {
+    auto [px, py] = rehearsal_pool(m, o, x_train.cols());
+    report.rehearsal_pool_rows = px.rows();
+    rehearsal.emplace(std::move(px), std::move(py), o.rehearsal, o.seed ^ 0x7e4ea75a1ULL);
+  }
+  const L2SpPenalty l2sp(params, o.l2sp);
+
   Adam adam(params, c.adam);
   PlateauObserver plateau(adam, c.plateau);
   EarlyStopObserver early_stop(c.early_stop_patience);
@@ -166,24 +253,37 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
         [&](double) { return val_loss(); },
         // The training loss is a mean over rows (train/losses.h), so steps may run data-parallel.
         {.epochs = o.epochs, .batch_size = c.batch_size, .min_batch = 2, .shuffle_seed = o.seed ^ 0x5deece66dULL,
+         .extend_batch = rehearsal ? std::function<void(Matrix&, Matrix&)>(
+                                         [&](Matrix& x, Matrix& y) { rehearsal->extend(x, y); })
+                                   : nullptr,
+         .before_step = o.l2sp > 0.0 ? std::function<void()>([&] { l2sp.add_gradient(); }) : nullptr,
          .row_mean_loss = true},
         {&checkpoint, &plateau, &early_stop, &history, &progress});
   }
   report.epochs_run = loop.epochs_run;
   report.history = history.history();
-  if (loop.best_loss < report.base_validation_loss) {
-    report.best_epoch = loop.best_epoch;
-    report.best_validation_loss = loop.best_loss;
-  } else {
-    for (std::size_t i = 0; i < state.size(); ++i) *state[i].second = base_state[i];
-    report.best_epoch = 0;
-    report.best_validation_loss = report.base_validation_loss;
+  // The guard: the best epoch's weights (the loop restored them), or a blend of them with the
+  // base, only if clearly better on validation than the base; else the base bit for bit.
+  m.model->eval();
+  {
+    std::vector<Matrix*> slots;
+    std::vector<Matrix> tuned_state;
+    for (auto& [name, value] : state) {
+      slots.push_back(value);
+      tuned_state.push_back(*value);
+    }
+    const GuardChoice g = guard_blend(slots, base_state, tuned_state, o.blend_weights, o.min_gain,
+                                      report.base_validation_loss, val_loss);
+    report.blend_weight = g.weight;
+    report.best_epoch = g.weight > 0.0 ? loop.best_epoch : 0;
+    report.best_validation_loss = g.loss;
   }
   m.model->eval();
   report.validation = angle_metrics(m.predict_angles(val.inputs), val.angles, val_segments);
   report.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
   lineage["best_epoch"] = report.best_epoch;
+  lineage["blend_weight"] = report.blend_weight;
   lineage["epochs_run"] = report.epochs_run;
   lineage["figures"] = {{"base_validation", metrics_brief(report.base_validation)},
                         {"validation", metrics_brief(report.validation)},
@@ -203,6 +303,8 @@ nlohmann::json FinetuneReport::to_json(const HandLayout& layout) const {
           {"trained_parameters", trained_parameters},
           {"epochs_run", epochs_run},
           {"best_epoch", best_epoch},
+          {"blend_weight", blend_weight},
+          {"rehearsal_pool_rows", rehearsal_pool_rows},
           {"base_validation_loss", base_validation_loss},
           {"best_validation_loss", best_validation_loss},
           {"base_validation", angle_metrics_json(base_validation, layout)},

@@ -3,6 +3,7 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/optimizer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/config.cpp
   ${CMAKE_CURRENT_LIST_DIR}/finetune.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/finetune_safety.cpp
   ${CMAKE_CURRENT_LIST_DIR}/metrics.cpp
   ${CMAKE_CURRENT_LIST_DIR}/pose_metrics.cpp
   ${CMAKE_CURRENT_LIST_DIR}/baseline.cpp

@@ -28,6 +28,9 @@ enum class SplitMode {
   kRandom,  // a seeded random part of the rows is the test set
   kTime,    // the last part of every recording (in time) is the test block
   kFiles,   // the test set is other recordings: every row given trains (or validates)
+  // Fine-tuning's validation (train/finetune.h), not a config split mode: every recording cut
+  // into time blocks of block_rows rows, and blocks spread evenly over it are the test rows.
+  kBlocks,
 };
 inline constexpr EnumName<SplitMode> kSplitModeNames[] = {
     {SplitMode::kRandom, "random"}, {SplitMode::kTime, "time"}, {SplitMode::kFiles, "files"}};
@@ -37,6 +40,7 @@ struct SplitOptions {
   double test_fraction = 0.2;  // (0, 1); kRandom and kTime
   double val_fraction = 0.1;   // [0, 1) of the training part; 0: no validation part
   std::uint64_t seed = 42;
+  long block_rows = 40;        // kBlocks: rows per time block (2 s at 20 Hz)
 };
 
 // Splits `rows` (indices into data, ascending, e.g. the rows an outlier filter kept):
@@ -45,7 +49,10 @@ struct SplitOptions {
 //          L the recording's length in data (the largest row_in_file + 1): the last
 //          floor(L * test_fraction) rows (1001 rows at 0.2: rows 801-1000), compared in double,
 //          so where L * test_fraction is within rounding of a whole number the boundary can sit
-//          one row either way; kFiles: none.
+//          one row either way; kFiles: none; kBlocks: the rows of block b = row_in_file /
+//          block_rows of each recording where floor((b + 1) f) > floor(b f), f the test_fraction:
+//          one block in every 1/f (at 0.2 blocks 4, 9, 14, ...: the last of every five), so the
+//          test rows sample the whole recording in time. kBlocks has no validation part.
 //   val    kTime: the block just before each test block, positions >= (1 - t)(1 - v), so the
 //          validation rows are as much "future" as the test rows; otherwise the first
 //          round(n_train * val_fraction) training rows after a second shuffle with the same

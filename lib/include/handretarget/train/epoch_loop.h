@@ -55,6 +55,13 @@ struct EpochLoopOptions {
   // be empty. Whatever draws random numbers per batch belongs here, not in the loss, which may
   // run on several threads at once.
   std::function<void(Matrix& x)> prepare_inputs = nullptr;
+  // Called with each batch after prepare_inputs, on the calling thread; may append rows to both
+  // x and y (fine-tuning's rehearsal rows, train/finetune_safety.h), which the loss then sees as
+  // rows of the batch. May be empty.
+  std::function<void(Matrix& x, Matrix& y)> extend_batch = nullptr;
+  // Called after each batch's backward pass, before the optimiser step: a penalty whose gradient
+  // is added to the parameters' gradients directly (fine-tuning's L2-SP). May be empty.
+  std::function<void()> before_step = nullptr;
   // Whether the loss is a mean over the batch's rows of a per-row term (every loss the trainer
   // builds is). Then, under a ScopedThreads of more than one thread, steps are data-parallel
   // (core/data_parallel.h, Mode::kAuto: one shard of the batch per thread, whole-batch dropout,

@@ -27,11 +27,35 @@ enum class Freeze {
 };
 inline constexpr EnumName<Freeze> kFreezeNames[] = {{Freeze::kNone, "none"}, {Freeze::kHeadsOnly, "heads-only"}};
 
+// Which rows of the new recordings validate (select the epoch, and judge the guard).
+enum class FinetuneValidation {
+  kBlocks,  // time blocks spread over each recording (data/split.h SplitMode::kBlocks)
+  kTail,    // the last part of each recording in time order (SplitMode::kTime)
+};
+inline constexpr EnumName<FinetuneValidation> kFinetuneValidationNames[] = {{FinetuneValidation::kBlocks, "blocks"},
+                                                                            {FinetuneValidation::kTail, "tail"}};
+
 struct FinetuneOptions {
   int epochs = 30;
   double lr = 3e-4;                   // a third of the training default: the start is already good
   Freeze freeze = Freeze::kNone;
-  double validation_fraction = 0.2;   // the last part of each new recording, in time order
+  double validation_fraction = 0.2;   // of each new recording's rows
+  FinetuneValidation validation = FinetuneValidation::kBlocks;
+  long validation_block_rows = 40;    // kBlocks: 2 s at 20 Hz
+  // Rehearsal (train/finetune_safety.h): every batch of b new rows gets ceil(b * rehearsal) rows
+  // from a pool of distill_rows glove inputs spread over [0, 1] labelled with the base model's own
+  // outputs, plus the rows of base_data (recordings the base was trained on, with their own
+  // targets) when given. 0: no rehearsal.
+  double rehearsal = 0.0;
+  long distill_rows = 8192;
+  std::vector<Recording> base_data;
+  std::vector<std::string> base_data_paths;  // recorded with their SHA-256 in the lineage
+  double l2sp = 0.0;                  // L2-SP strength toward the base weights; 0: none
+  // The guard: the tuned weights, or a blend base + w (tuned - base) for w in blend_weights, are
+  // kept only if their validation loss is below (1 - min_gain) times the base's; otherwise the
+  // base model comes back bit for bit.
+  double min_gain = 0.0;
+  std::vector<double> blend_weights = {1.0};
   std::uint64_t seed = 0;             // batch order
   // The finished model is written here at the end, the best epoch so far to out_path + ".partial"
   // until then (io/model_checkpoint.h); empty: nothing is written.
@@ -52,6 +76,8 @@ struct FinetuneReport {
   std::size_t trained_parameters = 0;
   int epochs_run = 0;
   int best_epoch = 0;               // 0: no epoch beat the base model, which is returned unchanged
+  double blend_weight = 1.0;        // the guard's choice: 0 the base, 1 the best epoch's weights
+  long rehearsal_pool_rows = 0;
   double base_validation_loss = 0.0;
   double best_validation_loss = 0.0;
   AngleMetrics base_validation;     // the base model on the validation rows
