@@ -1,7 +1,8 @@
 // The table of scripts/adaptation-protocol.sh: one row per session, adaptation set and seed, from
 // its results.csv and the `eval` metrics files it names; then one summary line.
-//   node scripts/adaptation_protocol_table.mjs RESULTS.csv [--summary]
-// --summary prints only the summary line (to compare variants).
+//   node scripts/adaptation_protocol_table.mjs RESULTS.csv [--summary | --by-set]
+// --summary prints only the summary line (to compare variants); --by-set one line per session
+// and adaptation set: the worst ratio over the seeds, then the summary line.
 import fs from "node:fs";
 
 const [file, flag] = process.argv.slice(2);
@@ -43,6 +44,7 @@ const out = [];
 out.push("| session | adapt rows | rest rows | seed | base geod (deg) | adapted geod (deg) | ratio | adapted per finger T/I/M (deg) | fingertip mm base → adapted | fine-tune CPU s |");
 out.push("|---|---|---|---|---|---|---|---|---|---|");
 const ratios = [];
+const bySet = new Map();
 let worse = 0;
 let cpuMax = 0;
 for (const r of rows) {
@@ -50,6 +52,8 @@ for (const r of rows) {
   const bg = num(b, "geod_deg", r.base_eval), tg = num(t, "geod_deg", r.tuned_eval);
   const ratio = tg / bg;
   ratios.push(ratio);
+  const key = `${r.session.replace(/^hand_dataset_/, "ds")} ${r.adapt}`;
+  bySet.set(key, Math.max(bySet.get(key) ?? 0, ratio));
   if (tg > bg) worse += 1;
   cpuMax = Math.max(cpuMax, Number(r.finetune_cpu_s));
   const pf = perFinger(t).map(([, v]) => f2(v)).join(" / ");
@@ -61,5 +65,9 @@ const mean = ratios.reduce((a, b) => a + b, 0) / ratios.length;
 const summary = `${file}: ${ratios.length} runs, ratio mean ${mean.toFixed(3)}x, best ${Math.min(...ratios).toFixed(3)}x, ` +
                 `worst ${Math.max(...ratios).toFixed(3)}x, ${ratios.filter((x) => x <= 0.8).length} at or under 0.8x, ` +
                 `${worse} worse than the base; fine-tune CPU at most ${cpuMax.toFixed(2)} s`;
-if (flag !== "--summary") console.log(out.join("\n") + "\n");
+if (flag === "--by-set") {
+  console.log([...bySet].map(([k, v]) => `${k} ${v.toFixed(3)}x`).join("; "));
+} else if (flag !== "--summary") {
+  console.log(out.join("\n") + "\n");
+}
 console.log(summary);

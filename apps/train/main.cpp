@@ -595,6 +595,10 @@ void define_finetune(CLI::App& cmd, FinetuneArgs& a) {
       ->capture_default_str()
       ->type_name("A")
       ->transform(hr::cli::in_range(0.0, 1e6));
+  cmd.add_option("--keep-norm-statistics", a.o.keep_norm_statistics,
+                 "true: keep the base's BatchNorm running statistics; false: they follow the new rows")
+      ->capture_default_str()
+      ->type_name("BOOL");
   cmd.add_option("--min-gain", a.o.min_gain,
                  "keep the tuned model only if its validation loss is this fraction below the base's")
       ->capture_default_str()

@@ -1,5 +1,5 @@
 // Fine-tuning (train/finetune.h): the base preprocessing kept exactly, the time-ordered tail
-// validated on, the best epoch kept (the base counts), heads-only freezing, the lineage in the
+// validated on (with FinetuneValidation::kTail), the best epoch kept (the base counts), heads-only freezing, the lineage in the
 // header, and a reload that predicts the same.
 #include <unistd.h>
 
@@ -77,6 +77,7 @@ TEST_CASE("finetune adapts to new data, keeps the preprocessing, records the lin
   o.out_path = scratch("tuned.hrm").string();
   o.base_path = base_path;
   o.data_paths = {data_path};
+  o.validation = FinetuneValidation::kTail;
   const FinetuneResult r = finetune_model(load_trained_model(base_path), {fresh}, o);
 
   // The tail: the last 20% of the 1000 rows (no filter in this base), the rest trains.
@@ -102,6 +103,9 @@ TEST_CASE("finetune adapts to new data, keeps the preprocessing, records the lin
   CHECK(lineage.at("data_files").at(0).at("path") == data_path);
   CHECK(lineage.at("freeze") == "none");
   CHECK(lineage.at("best_epoch") == r.report.best_epoch);
+  CHECK(lineage.at("blend_weight") == r.report.blend_weight);
+  CHECK(lineage.at("rehearsal") == o.rehearsal);
+  CHECK(lineage.at("distill_rows") == o.distill_rows);
   CHECK(reloaded.training.at("base_training").at("complete") == true);
   const Eigen::MatrixXd x = fresh.inputs.topRows(50);
   CHECK((reloaded.predict_angles(x) - r.model.predict_angles(x)).cwiseAbs().maxCoeff() == 0.0);

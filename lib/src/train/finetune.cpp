@@ -212,6 +212,7 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
       {"distill_rows", o.rehearsal > 0.0 ? o.distill_rows : 0},
       {"base_data_files", o.base_data.empty() ? nlohmann::json::array() : file_records(o.base_data_paths, o.base_data)},
       {"l2sp", o.l2sp},
+      {"keep_norm_statistics", o.keep_norm_statistics},
       {"min_gain", o.min_gain},
       {"blend_weights", o.blend_weights},
       {"train_rows", report.train_rows},
@@ -238,6 +239,7 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
     rehearsal.emplace(std::move(px), std::move(py), o.rehearsal, o.seed ^ 0x7e4ea75a1ULL);
   }
   const L2SpPenalty l2sp(params, o.l2sp);
+  const FrozenStatistics frozen_statistics(*m.model);
 
   Adam adam(params, c.adam);
   PlateauObserver plateau(adam, c.plateau);
@@ -253,6 +255,7 @@ FinetuneResult finetune_model(TrainedModel m, const std::vector<Recording>& data
         [&](double) { return val_loss(); },
         // The training loss is a mean over rows (train/losses.h), so steps may run data-parallel.
         {.epochs = o.epochs, .batch_size = c.batch_size, .min_batch = 2, .shuffle_seed = o.seed ^ 0x5deece66dULL,
+         .after_step = o.keep_norm_statistics ? std::function<void()>([&] { frozen_statistics.restore(); }) : nullptr,
          .extend_batch = rehearsal ? std::function<void(Matrix&, Matrix&)>(
                                          [&](Matrix& x, Matrix& y) { rehearsal->extend(x, y); })
                                    : nullptr,

@@ -79,6 +79,17 @@ void L2SpPenalty::add_gradient() const {
   }
 }
 
+FrozenStatistics::FrozenStatistics(Module& module) {
+  for (auto& [name, value] : module.named_buffers()) {
+    slots_.push_back(value);
+    values_.push_back(*value);
+  }
+}
+
+void FrozenStatistics::restore() const {
+  for (std::size_t i = 0; i < slots_.size(); ++i) *slots_[i] = values_[i];
+}
+
 GuardChoice guard_blend(const std::vector<Matrix*>& state, const std::vector<Matrix>& base,
                         const std::vector<Matrix>& tuned, const std::vector<double>& weights, double min_gain,
                         double base_loss, const std::function<double()>& loss) {

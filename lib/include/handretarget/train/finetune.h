@@ -46,16 +46,20 @@ struct FinetuneOptions {
   // from a pool of distill_rows glove inputs spread over [0, 1] labelled with the base model's own
   // outputs, plus the rows of base_data (recordings the base was trained on, with their own
   // targets) when given. 0: no rehearsal.
-  double rehearsal = 0.0;
+  double rehearsal = 1.0;
   long distill_rows = 8192;
   std::vector<Recording> base_data;
   std::vector<std::string> base_data_paths;  // recorded with their SHA-256 in the lineage
   double l2sp = 0.0;                  // L2-SP strength toward the base weights; 0: none
+  // Keep the BatchNorm running statistics at the base's (restored after every step): the first
+  // minutes of a session cover few poses, and statistics drawn from them misnormalise the rest.
+  bool keep_norm_statistics = false;
   // The guard: the tuned weights, or a blend base + w (tuned - base) for w in blend_weights, are
   // kept only if their validation loss is below (1 - min_gain) times the base's; otherwise the
-  // base model comes back bit for bit.
-  double min_gain = 0.0;
-  std::vector<double> blend_weights = {1.0};
+  // base model comes back bit for bit. The default, half of the way from the base to the tuned
+  // weights, is what the protocol of docs/adaptation.md found never worse than the base.
+  double min_gain = 0.05;
+  std::vector<double> blend_weights = {0.5};
   std::uint64_t seed = 0;             // batch order
   // The finished model is written here at the end, the best epoch so far to out_path + ".partial"
   // until then (io/model_checkpoint.h); empty: nothing is written.

@@ -14,6 +14,7 @@
 
 #include "handretarget/core/random.h"
 #include "handretarget/core/tensor.h"
+#include "handretarget/nn/module.h"
 
 namespace handretarget {
 
@@ -54,6 +55,18 @@ class L2SpPenalty {
   std::vector<Tensor> params_;
   std::vector<Matrix> base_;
   float alpha_;
+};
+
+// The module's buffers (BatchNorm running statistics), and a restore() that puts back the values they had at construction (the epoch loop's after_step).
+class FrozenStatistics {
+ public:
+  explicit FrozenStatistics(Module& module);
+  void restore() const;
+  std::size_t size() const { return slots_.size(); }
+
+ private:
+  std::vector<Matrix*> slots_;
+  std::vector<Matrix> values_;
 };
 
 struct GuardChoice {
