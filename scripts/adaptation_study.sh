@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The fine-tuning figures of docs/adaptation.md: a base FCNN trained on
+# A fine-tuning study, and the base model docs/prediction.md's smoothing figures use: a base FCNN trained on
 # hand_dataset_3_fingers.csv; for each of hand_dataset_4.csv and hand_dataset_5.csv the first 20%
 # of its rows (time order) adapt, the remaining 80% test: the base model, the base fine-tuned on
 # the 20%, a model trained from scratch on the 20%, and one trained on the base data plus the 20%.
