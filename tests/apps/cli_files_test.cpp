@@ -11,6 +11,7 @@
 #include "apps/run_app.h"
 #include "handretarget/data/csv.h"
 #include "handretarget/io/sha256.h"
+#include "handretarget/io/trained_model.h"
 #include "handretarget/data/synthetic.h"
 #include "serve/serve_test_util.h"
 #include "support/scratch_dir.h"
@@ -161,6 +162,33 @@ TEST_CASE("finetune refuses an --out or --metrics that is an input; csv --smooth
   sm = run_app(predict_bin(), {"csv", "--model", model, "--in", d / "timed.csv", "--out", d / "t.csv", "--smooth", "4,3"});
   CHECK(sm.code == 0);
   CHECK_THAT(sm.out, Catch::Contains("smoothed (One Euro 4,3) on the TimeStamp column"));
+}
+
+TEST_CASE("finetune's safety options: --base-data is an input, bad values are refused by name", "[apps][files]") {
+  const CsvAndModel d("finetune-safety");
+  const std::string &csv = d.csv, &before = d.before, &model = d.model;
+  fs::copy_file(csv, d / "b.csv");
+  check_refused(run_app(train_bin(), {"finetune", "--model", model, "--data", csv, "--base-data", d / "b.csv", "--out",
+                                      d / "b.csv"}),
+                d / "b.csv", before, "--out " + (d / "b.csv") + " is the same file as --base-data " + (d / "b.csv"));
+  const AppResult blend = run_app(train_bin(), {"finetune", "--model", model, "--data", csv, "--out", d / "t.hrm",
+                                                "--blend", "0"});
+  CHECK(blend.code == 2);
+  CHECK_THAT(blend.err, Catch::Contains("--blend"));
+  const AppResult pool = run_app(train_bin(), {"finetune", "--model", model, "--data", csv, "--out", d / "t.hrm",
+                                               "--distill-rows", "0"});
+  CHECK(pool.code == 1);
+  CHECK_THAT(pool.err, Catch::Contains("--rehearsal needs rehearsal rows"));
+  CHECK(!fs::exists(d / "t.hrm"));
+  // Base data in the pool: recorded with its hash in the lineage.
+  const AppResult ok = run_app(train_bin(), {"finetune", "--model", model, "--data", csv, "--base-data", csv, "--out",
+                                             d / "t.hrm", "--epochs", "2", "--blend", "0.5,1", "--l2sp", "0.01"});
+  INFO(ok.out << ok.err);
+  REQUIRE(ok.code == 0);
+  const nlohmann::json lineage = load_trained_model(d / "t.hrm").training.at("finetune");
+  CHECK(lineage.at("base_data_files").at(0).at("sha256") == sha256_hex(before));
+  CHECK(lineage.at("blend_weights") == nlohmann::json::array({0.5, 1.0}));
+  CHECK(lineage.at("l2sp") == 0.01);
 }
 
 TEST_CASE("suite refuses data or configs among the files its runs and report write", "[apps][files]") {
