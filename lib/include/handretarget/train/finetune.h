@@ -3,11 +3,13 @@
 //
 // The new recordings go through the base model's own preprocessing: its encoding state, scaler
 // and synergy transforms are kept as they are, so the new data is mapped exactly as the base
-// model maps it; only network weights change. Validation is the time-ordered tail of every new
-// recording (adjacent 20 Hz rows are near-copies, so randomly drawn validation rows would sit
-// between training rows and flatter the model). The run keeps the epoch with the lowest
-// validation loss, counting the base model itself as epoch 0: fine-tuning never returns a model
-// worse on the validation rows than the one it started from. The model header records the
+// model maps it; only network weights change. Validation is time blocks spread over every new
+// recording (or its time-ordered tail): adjacent 20 Hz rows are near-copies, so randomly drawn
+// validation rows would sit between training rows and flatter the model. Rehearsal rows (the
+// base model's own outputs for glove inputs spread over their range, and base recordings when
+// given) go into every batch; the epoch with the lowest validation loss is kept; then the guard
+// returns a blend of base and tuned weights only if it is clearly better on validation than the
+// base, and the base itself otherwise (train/finetune_safety.h). The model header records the
 // lineage: the base file's SHA-256, each new file's SHA-256, the settings and the figures.
 #pragma once
 
