@@ -132,7 +132,7 @@ TEST_CASE("predict csv refuses an --out that is --in or --model", "[apps][files]
   CHECK(fs::file_size(d / "pred.csv") > 0);
 }
 
-TEST_CASE("finetune refuses an --out or --metrics that is an input; csv --smooth names its clock", "[apps][files]") {
+TEST_CASE("finetune refuses an --out or --metrics that is an input, csv --smooth names its clock", "[apps][files]") {
   const CsvAndModel d("finetune-alias");
   const std::string &csv = d.csv, &before = d.before, &model = d.model, &model_before = d.model_before;
   check_refused(run_app(train_bin(), {"finetune", "--model", model, "--data", csv, "--out", model}), model,
@@ -211,7 +211,7 @@ TEST_CASE("suite refuses data or configs among the files its runs and report wri
   CHECK(bytes_of(report_csv) == report_before);
 }
 
-TEST_CASE("a killed training run leaves the finished --out alone; serve and csv refuse its checkpoint",
+TEST_CASE("a killed training run leaves the finished --out alone, serve and csv refuse its checkpoint",
           "[apps][files][checkpoint]") {
   AppDir d("killed-run");
   const std::string csv = write_csv(d / "x.csv");
@@ -253,7 +253,7 @@ TEST_CASE("a killed training run leaves the finished --out alone; serve and csv 
   CHECK_THAT(info_done.out, !Catch::Contains("complete     no"));
 }
 
-TEST_CASE("output locations are checked before training; a directory is not a model or a config", "[apps][files]") {
+TEST_CASE("output locations are checked before training, a directory is not a model or a config", "[apps][files]") {
   const CsvAndModel d("locations");
   const std::string &csv = d.csv, &model = d.model;
   fs::create_directories(d.dir / "configs");

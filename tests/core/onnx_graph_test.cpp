@@ -94,7 +94,7 @@ TEST_CASE("OnnxGraph: unknown operators, foreign values and taken names are erro
   CHECK_THROWS_WITH(OnnxGraph("empty").serialize(15, {}, "p", ""), Catch::Contains("no outputs"));
 }
 
-TEST_CASE("OnnxGraph: scopes name nodes and keep names unique; scalars are shared", "[core][onnx]") {
+TEST_CASE("OnnxGraph: scopes name nodes and keep names unique, scalars are shared", "[core][onnx]") {
   OnnxGraph g("g");
   const OnnxValue x = g.add_input("x", OnnxType::kFloat, {OnnxDim::fixed(4)}, "");
   OnnxValue a, b;

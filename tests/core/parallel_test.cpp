@@ -158,7 +158,7 @@ TEST_CASE("linear_leaky_relu: values and gradients, fused equals unfused", "[cor
   }
 }
 
-TEST_CASE("zero_grad then accumulate overwrites; grad() of a zeroed tensor is zero", "[core][grad]") {
+TEST_CASE("zero_grad then accumulate overwrites, grad() of a zeroed tensor is zero", "[core][grad]") {
   Tensor p(Matrix::Constant(2, 2, 1.0f), true);
   sum(scale(p, 3.0f)).backward();
   CHECK(p.grad() == Matrix::Constant(2, 2, 3.0f));

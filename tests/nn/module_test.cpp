@@ -159,7 +159,7 @@ TEST_CASE("module registry: dotted names in registration order, own parameters f
   CHECK(r.parameters().size() == 5);
 }
 
-TEST_CASE("module registry: parameters need gradients; train/eval and zero_grad reach every child", "[nn][module]") {
+TEST_CASE("module registry: parameters need gradients, train/eval and zero_grad reach every child", "[nn][module]") {
   Root r;
   for (const auto& [n, t] : r.named_parameters()) CHECK(t.requires_grad());
   CHECK(r.is_training());

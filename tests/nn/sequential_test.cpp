@@ -59,7 +59,7 @@ TEST_CASE("Sequential: children in order under their names and roles, counted be
   CHECK_THROWS_AS(s.get<Linear>(1), std::bad_cast);
 }
 
-TEST_CASE("Sequential: forward is the children's forwards composed; the plan matches it", "[nn][sequential]") {
+TEST_CASE("Sequential: forward is the children's forwards composed, the plan matches it", "[nn][sequential]") {
   Rng rng(5);
   Sequential s(stack(rng));
   randomize(s, rng);

@@ -212,7 +212,7 @@ TEST_CASE("real recording: the rotation between consecutive joints of a finger i
   }
 }
 
-TEST_CASE("left and right rigs of one kind give mirror-image positions; mirroring twice is the identity", "[rig]") {
+TEST_CASE("left and right rigs of one kind give mirror-image positions, mirroring twice is the identity", "[rig]") {
   std::uint32_t state = 5;
   for (const std::string& kind : standard_rig_kinds()) {
     const Rig l = standard_rig(kind, HandSide::kLeft, HandSkeleton::adult());

@@ -94,7 +94,7 @@ TEST_CASE("One Euro ignores the quaternion sign and the choice of Euler triple",
   }
 }
 
-TEST_CASE("One Euro: a repeated time counts as the last interval; reset passes the next frame", "[serve][smooth]") {
+TEST_CASE("One Euro: a repeated time counts as the last interval, reset passes the next frame", "[serve][smooth]") {
   const OneEuroOptions o{1.0, 0.3, 1.0};
   OneEuroPoseFilter a(1, o), b(1, o);
   const float xs[4] = {0.0f, 30.0f, 60.0f, 60.0f};
@@ -152,7 +152,7 @@ TEST_CASE("Smoothing options are range-checked with the option named", "[serve][
   CHECK_THROWS_AS(OneEuroPoseFilter(3, OneEuroOptions{-1.0, 0.0, 1.0}), ConfigError);
 }
 
-TEST_CASE("A stream without filters is unchanged; with them it equals the filter applied after", "[serve][smooth]") {
+TEST_CASE("A stream without filters is unchanged, with them it equals the filter applied after", "[serve][smooth]") {
   const Predictor p = Predictor::from_file(test::small_fcnn_file(1));
   SynthOptions so;
   so.fingers = 3;

@@ -676,7 +676,7 @@ TEST_CASE("S11: bytes that complete no request do not hold off the idle timeout"
   CHECK(active.ok());
 }
 
-TEST_CASE("S17: a frame begun and not finished within --frame-timeout is closed as stalled; slow whole requests are kept",
+TEST_CASE("S17: a frame begun and not finished within --frame-timeout is closed as stalled, slow whole requests are kept",
           "[serve][server]") {
   ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--frame-timeout", "0.5"});
   REQUIRE(s.wait_ready() > 0);
@@ -707,7 +707,7 @@ TEST_CASE("S17: a frame begun and not finished within --frame-timeout is closed 
   CHECK_THAT(s.read_stdout(), Catch::Contains(" 1 stalled mid-frame"));
 }
 
-TEST_CASE("S10: with every slot taken, the connection longest without a request is replaced; active ones never are",
+TEST_CASE("S10: with every slot taken, the connection longest without a request is replaced, active ones never are",
           "[serve][server]") {
   ServerProcess s({"serve", "--model", model_file(), "--port", "0", "--max-clients", "2"});
   REQUIRE(s.wait_ready() > 0);

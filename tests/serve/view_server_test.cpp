@@ -254,7 +254,7 @@ TEST_CASE("view --serve refuses a taken port, also one taken with SO_REUSEPORT",
              Catch::Contains("cannot listen on 127.0.0.1:" + std::to_string(taken) + ": Address already in use"));
 }
 
-TEST_CASE("view --serve limits: header lines and bytes, bodies, other methods; memory stays flat", "[serve][view]") {
+TEST_CASE("view --serve limits: header lines and bytes, bodies, other methods, memory stays flat", "[serve][view]") {
   Viewer v("limits");
   REQUIRE(v.port() > 0);
   const int port = v.port();
@@ -380,7 +380,7 @@ TEST_CASE("view --serve: slow-loris connections do not lock out a new client and
   CHECK(idle.closed_by_peer(3.0));
 }
 
-TEST_CASE("view --serve: past 32 connections a new one is closed at once; freed slots are reused", "[serve][view]") {
+TEST_CASE("view --serve: past 32 connections a new one is closed at once, freed slots are reused", "[serve][view]") {
   Viewer v("count", {"--request-timeout", "1"});
   REQUIRE(v.port() > 0);
   std::vector<std::unique_ptr<TestClient>> held;

@@ -66,7 +66,7 @@ TEST_CASE("chordal mean of Euler predictions: twin triples are one pose", "[trai
   CHECK_THROWS_AS(chordal_mean_angles(layout, {a, Eigen::MatrixXd::Zero(3, n)}), ShapeError);
 }
 
-TEST_CASE("ensemble evaluation: a member given twice is refused; mismatches refused",
+TEST_CASE("ensemble evaluation: a member given twice is refused, mismatches refused",
           "[train][ensemble][e2e]") {
   const Recording train = synthesize({.fingers = 3, .rows = 800, .seed = 8});
   const Recording test = synthesize({.fingers = 3, .rows = 200, .seed = 9});

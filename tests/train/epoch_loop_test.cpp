@@ -106,7 +106,7 @@ TEST_CASE("epoch loop: batches, observers in order, best weights restored", "[tr
   for (const auto& rec : first.records) CHECK(std::isfinite(rec.train_loss));
 }
 
-TEST_CASE("epoch loop: a last batch below min_batch waits; the shuffle is seeded", "[train][epoch_loop]") {
+TEST_CASE("epoch loop: a last batch below min_batch waits, the shuffle is seeded", "[train][epoch_loop]") {
   const auto run = [&](Index min_batch, std::uint64_t seed, int* batches) {
     Setup st;
     const Problem& p = st.p;

@@ -132,7 +132,7 @@ TEST_CASE("L2-SP: value alpha ||w - w0||^2 and its gradient match finite differe
   CHECK_THROWS_AS(L2SpPenalty({a}, -1.0), ConfigError);
 }
 
-TEST_CASE("the guard: the base bit for bit unless a blend is clearly better; a blend set exactly", "[train][finetune]") {
+TEST_CASE("the guard: the base bit for bit unless a blend is clearly better, a blend set exactly", "[train][finetune]") {
   Matrix s0 = Matrix::Constant(2, 2, 1.0f);
   const std::vector<Matrix> base = {Matrix::Constant(2, 2, 1.0f)};
   const std::vector<Matrix> tuned = {Matrix::Constant(2, 2, 3.0f)};

@@ -45,7 +45,7 @@ TEST_CASE("ema: the decay ramps as (1 + t) / (10 + t) up to the configured value
   CHECK(WeightEma::decay_at(0.5, 7) == Approx(8.0 / 17.0));
 }
 
-TEST_CASE("ema: updates against values worked out by hand; apply and restore", "[train][ema]") {
+TEST_CASE("ema: updates against values worked out by hand, apply and restore", "[train][ema]") {
   OneWeight m;
   m.set(1.0f, -2.0f);
   WeightEma ema(m.layer, 0.5);
