@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Windows: cross-builds handretarget with MinGW-w64 into build-windows/ and runs the whole ctest
-# suite under Wine (Catch2 tests, server tests against handretarget-predict.exe, the app tests),
-# plus tests/windows/cross_platform.sh, which needs the Linux apps (built into build/ if they are
+# Windows: cross-builds handretarget with MinGW-w64 into build-windows/ and runs the ctest suite
+# under Wine (Catch2 tests, server tests against handretarget-predict.exe, the app tests), plus
+# tests/windows/cross_platform.sh, which needs the Linux apps (built into build/ if they are
 # missing). Extra arguments go to ctest. docs/windows.md.
+#   HANDRETARGET_TEST_SET=all (default)  every test file
+#   HANDRETARGET_TEST_SET=platform       the tests of platform code only
+#                                        (tests/windows/platform_tests.cmake; CI's Windows stage)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
@@ -50,7 +53,9 @@ wine cmd /c exit </dev/null >/dev/null 2>&1
 
 source scripts/ccache.sh
 cmake -S . -B build-windows -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/mingw-w64-x86_64.cmake -DCMAKE_BUILD_TYPE=Release \
-  -DHANDRETARGET_BUILD_BENCH=OFF -DHANDRETARGET_LINUX_BUILD_DIR="$PWD/build" "${ccache_flags[@]}" >/dev/null
+  -DHANDRETARGET_BUILD_BENCH=OFF -DHANDRETARGET_LINUX_BUILD_DIR="$PWD/build" -DHANDRETARGET_PCH=ON \
+  -DHANDRETARGET_TEST_SET="${HANDRETARGET_TEST_SET:-all}" "${ccache_flags[@]}" >/dev/null
+echo "test-windows: test set ${HANDRETARGET_TEST_SET:-all}"
 cmake --build build-windows -j"$(nproc)"
 # The Linux apps for the cross-platform check (CI's first stage has built them already).
 if [ ! -x build/apps/train/handretarget-train ] || [ ! -x build/apps/predict/handretarget-predict ]; then

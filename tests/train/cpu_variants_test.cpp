@@ -124,8 +124,25 @@ void check_variants_agree(const nlohmann::json& arch) {
     CAPTURE(cpu::name(v));
     CHECK(r.losses == again.losses);  // deterministic per variant
     REQUIRE(r.params.size() == base.params.size());
+    REQUIRE(r.first_grads.size() == base.first_grads.size());
+    // One step, from the same weights: the kernels agree to float rounding. The first loss to
+    // 1e-5 (relative), every gradient entry to 1e-5 of the largest gradient entry of the model.
+    // Per tensor it could not be relative: the FCNN's first bias feeds BatchNorm, so its true
+    // gradient is 0 and what is computed (~1e-8, against ~1e-2 elsewhere) is rounding noise.
+    CHECK(r.losses[0] == Approx(base.losses[0]).epsilon(1e-5));
+    double grad_scale = 0.0, grad_worst = 0.0;
+    for (const Matrix& g : base.first_grads) grad_scale = std::max(grad_scale, max_abs(g));
+    for (std::size_t i = 0; i < r.first_grads.size(); ++i)
+      grad_worst = std::max(grad_worst, max_abs(r.first_grads[i] - base.first_grads[i]));
+    CHECK(grad_worst <= 1e-5 * grad_scale);
+    // Ten steps: that noise does not stay small. Adam moves each weight by ~lr whatever its
+    // gradient's size, so the noise-level entries above move +-lr in directions set by their
+    // last bits, and the runs drift apart slowly: the losses within 1e-3 (relative), as the
+    // data-parallel steps below, whose other summation order does the same. How far a variant
+    // drifts depends on how the compiler rounds the baseline (seen: 1e-6 with GCC 12 -O3,
+    // 1.4e-4 to 4.2e-4 with clang 14 and the sanitizers).
     for (std::size_t i = 0; i < r.losses.size(); ++i) {
-      CHECK(r.losses[i] == Approx(base.losses[i]).epsilon(1e-4));
+      CHECK(r.losses[i] == Approx(base.losses[i]).epsilon(1e-3));
     }
     // Ten Adam steps of lr 1e-3 move a weight by at most ~1e-2; rounding differences in the
     // gradients change each step's direction only in the last bits, except where m ~ 0 (the
