@@ -48,6 +48,35 @@ foreach(extra apps package unity onnx layering viewer scripts windows rigs)
   endif()
 endforeach()
 
+# all (default): every test file; platform: only those of tests/windows/platform_tests.cmake.
+set(HANDRETARGET_TEST_SET all CACHE STRING "Test files to build into handretarget_tests: all or platform")
+set_property(CACHE HANDRETARGET_TEST_SET PROPERTY STRINGS all platform)
+if(HANDRETARGET_TEST_SET STREQUAL "platform")
+  include(${CMAKE_CURRENT_SOURCE_DIR}/windows/platform_tests.cmake)
+  get_target_property(_hr_all_tests handretarget_tests SOURCES)
+  set(_hr_kept "")
+  foreach(src ${_hr_all_tests})
+    get_filename_component(abs ${src} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+    file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${abs})
+    if(rel MATCHES "^support/")
+      list(APPEND _hr_kept ${src})
+    elseif(rel IN_LIST HANDRETARGET_PLATFORM_TESTS)
+      list(APPEND _hr_kept ${src})
+      list(REMOVE_ITEM HANDRETARGET_PLATFORM_TESTS ${rel})
+    endif()
+  endforeach()
+  # What is left was not added for this system (the POSIX-only app tests on Windows); a name
+  # that is no file at all is a mistake in the list.
+  foreach(rel ${HANDRETARGET_PLATFORM_TESTS})
+    if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${rel})
+      message(FATAL_ERROR "tests/windows/platform_tests.cmake names ${rel}, which does not exist")
+    endif()
+  endforeach()
+  set_property(TARGET handretarget_tests PROPERTY SOURCES ${_hr_kept})
+elseif(NOT HANDRETARGET_TEST_SET STREQUAL "all")
+  message(FATAL_ERROR "HANDRETARGET_TEST_SET is '${HANDRETARGET_TEST_SET}': it must be all or platform")
+endif()
+
 # ctest splits a discovered test's name at ';': a TEST_CASE named "a; b" would become a test
 # "a" that runs no case and passes. Refuse such a name here, naming the file.
 get_target_property(_hr_test_sources handretarget_tests SOURCES)
