@@ -16,7 +16,7 @@ set(HANDRETARGET_PLATFORM_TESTS
   train/end_to_end_test.cpp train/app_process_test.cpp train/suite_test.cpp train/config_test.cpp
   train/finetune_test.cpp train/rotation_e2e_test.cpp train/cpu_variants_test.cpp
   export/onnx_export_test.cpp
-  serve/server_test.cpp serve/view_server_test.cpp serve/predictor_test.cpp serve/alloc_test.cpp
+  serve/server_test.cpp serve/server_v2_test.cpp serve/server_record_test.cpp serve/view_server_test.cpp serve/predictor_test.cpp serve/alloc_test.cpp
   serve/glove_inputs_test.cpp
   apps/cli_files_test.cpp apps/cli_special_files_test.cpp apps/cli_results_test.cpp
   apps/ensemble_cli_test.cpp apps/cli_usage_test.cpp
