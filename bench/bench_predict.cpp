@@ -131,7 +131,7 @@ void BM_RecordRow(benchmark::State& state) {
   const float in[4] = {0.2f, 0.4f, 0.6f, 0.8f};
   s.predict(in, angles.data());
   hr::HelloOptions o;
-  o.side = hr::HandSide::kLeft;
+  o.side = hr::GloveSide::kLeft;
   o.timestamps = true;
   {
     hr::app::SessionRecorder rec(dir.string(), std::chrono::system_clock::now(), 1, 2, o, p.layout(), p.summary());

@@ -51,10 +51,10 @@ void read_exact(tcp::socket& s, std::byte* out, std::size_t n, Clock::time_point
   }
 }
 
-HandSide parse_side(const std::string& s) {
-  if (s == "left") return HandSide::kLeft;
-  if (s == "right") return HandSide::kRight;
-  return HandSide::kUnspecified;
+GloveSide parse_side(const std::string& s) {
+  if (s == "left") return GloveSide::kLeft;
+  if (s == "right") return GloveSide::kRight;
+  return GloveSide::kUnspecified;
 }
 
 double wrapped_diff(double a, double b) {

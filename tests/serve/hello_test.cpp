@@ -30,7 +30,7 @@ std::vector<std::byte> hello_bytes(const HelloOptions& o, std::uint16_t version 
 
 HelloOptions smooth_left() {
   HelloOptions o;
-  o.side = HandSide::kLeft;
+  o.side = GloveSide::kLeft;
   o.mirror = true;
   o.smooth = true;
   o.min_cutoff_hz = 4.0;
@@ -49,7 +49,7 @@ TEST_CASE("hello: hand-written bytes parse to their options", "[serve][protocol]
   REQUIRE(b.size() == kHelloBytes);
   const HelloParse p = parse_hello(b);
   REQUIRE(p.state == HelloState::kAccepted);
-  CHECK(p.options.side == HandSide::kLeft);
+  CHECK(p.options.side == GloveSide::kLeft);
   CHECK(p.options.mirror);
   CHECK(p.options.smooth);
   CHECK(p.options.timestamps);
@@ -72,7 +72,7 @@ TEST_CASE("hello: hand-written bytes parse to their options", "[serve][protocol]
 
 TEST_CASE("hello: plain options (all off) round-trip, and every shorter prefix needs more", "[serve][protocol][hello]") {
   HelloOptions o;
-  o.side = HandSide::kRight;
+  o.side = GloveSide::kRight;
   const auto b = hello_bytes(o);
   CHECK(std::to_integer<int>(b[12]) == 2);
   for (std::size_t n = 0; n < kHelloBytes; ++n) {
@@ -81,7 +81,7 @@ TEST_CASE("hello: plain options (all off) round-trip, and every shorter prefix n
   }
   const HelloParse p = parse_hello(b);
   REQUIRE(p.state == HelloState::kAccepted);
-  CHECK(p.options.side == HandSide::kRight);
+  CHECK(p.options.side == GloveSide::kRight);
   CHECK(!p.options.mirror);
   CHECK(!p.options.smooth);
   CHECK(!p.options.timestamps);
@@ -210,7 +210,7 @@ TEST_CASE("server hello: hand-checked bytes and a round trip", "[serve][protocol
   CHECK(d.accepted);
   CHECK(d.status == kStatusUnfinished);
   CHECK(d.n_angles == 45);
-  CHECK(d.options.side == HandSide::kLeft);
+  CHECK(d.options.side == GloveSide::kLeft);
   CHECK(d.options.flags() == 7);
   CHECK(d.options.min_cutoff_hz == 4.0);
   CHECK(d.options.beta == 3.0);

@@ -122,7 +122,7 @@ TEST_CASE("serve --record: a file per connection with inputs, times and replies,
   TestClient v1(s.port());
   TestClient v2(s.port());
   HelloOptions o;
-  o.side = HandSide::kLeft;
+  o.side = GloveSide::kLeft;
   o.mirror = true;
   o.timestamps = true;
   const auto h = encode_hello(o);

@@ -120,7 +120,7 @@ std::string write_log(const ScratchDir& dir, const std::string& name, std::uint6
 
 HelloOptions left_glove() {
   HelloOptions o;
-  o.side = HandSide::kLeft;
+  o.side = GloveSide::kLeft;
   o.mirror = true;
   o.smooth = true;
   o.min_cutoff_hz = 4.0;
@@ -131,7 +131,7 @@ HelloOptions left_glove() {
 
 HelloOptions right_glove() {
   HelloOptions o;
-  o.side = HandSide::kRight;
+  o.side = GloveSide::kRight;
   return o;
 }
 

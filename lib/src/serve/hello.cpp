@@ -51,11 +51,11 @@ HelloParse refuse(HelloParse p, const std::string& field, const std::string& why
 
 }  // namespace
 
-const char* side_name(HandSide s) {
+const char* side_name(GloveSide s) {
   switch (s) {
-    case HandSide::kLeft: return "left";
-    case HandSide::kRight: return "right";
-    case HandSide::kUnspecified: break;
+    case GloveSide::kLeft: return "left";
+    case GloveSide::kRight: return "right";
+    case GloveSide::kUnspecified: break;
   }
   return "unspecified";
 }
@@ -117,7 +117,7 @@ HelloParse parse_hello(std::span<const std::byte> bytes) {
   if (side > 2) {
     return refuse(p, "side", "side " + std::to_string(side) + " is not one of 0 (unspecified), 1 (left), 2 (right)");
   }
-  p.options.side = static_cast<HandSide>(side);
+  p.options.side = static_cast<GloveSide>(side);
   const auto rig = std::to_integer<std::uint8_t>(b[13]);
   if (rig != 0) {
     p.options.rig = rig;
@@ -210,7 +210,7 @@ ServerHello decode_server_hello(std::span<const std::byte> bytes) {
   h.options.mirror = (flags & kFlagMirror) != 0;
   h.options.smooth = (flags & kFlagSmooth) != 0;
   h.options.timestamps = (flags & kFlagTimestamps) != 0;
-  h.options.side = static_cast<HandSide>(std::to_integer<std::uint8_t>(b[16]));
+  h.options.side = static_cast<GloveSide>(std::to_integer<std::uint8_t>(b[16]));
   h.options.rig = std::to_integer<std::uint8_t>(b[17]);
   h.options.min_cutoff_hz = get_f64(b + 20);
   h.options.beta = get_f64(b + 28);

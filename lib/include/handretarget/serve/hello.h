@@ -40,8 +40,8 @@ inline constexpr std::size_t kReplyHeaderBytes = 4;
 // A v2 request with the sender's time: f64 seconds, then the 16 bytes of a v1 request.
 inline constexpr std::size_t kTimedRequestBytes = 8 + kRequestBytes;
 
-enum class HandSide : std::uint8_t { kUnspecified = 0, kLeft = 1, kRight = 2 };
-const char* side_name(HandSide s);  // "unspecified", "left", "right"
+enum class GloveSide : std::uint8_t { kUnspecified = 0, kLeft = 1, kRight = 2 };
+const char* side_name(GloveSide s);  // "unspecified", "left", "right"
 
 // Bits of the hello's flags field (u16 at bytes 10..11); every other bit is reserved (0).
 inline constexpr std::uint16_t kFlagMirror = 1u << 0;
@@ -57,7 +57,7 @@ inline constexpr std::uint8_t kStatusUnfinished = 1u << 2;   // the model is an 
 inline constexpr std::uint8_t kStatusReplyHeld = 1u << 3;    // the model's reply was not finite: the last good one is sent
 
 struct HelloOptions {
-  HandSide side = HandSide::kUnspecified;
+  GloveSide side = GloveSide::kUnspecified;
   bool mirror = false;
   bool smooth = false;
   double min_cutoff_hz = 0.0;  // both 0 unless smooth
