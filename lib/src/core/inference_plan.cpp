@@ -10,6 +10,7 @@
 
 #include "core/inference_kernels.h"
 #include "core/inference_matvec.h"
+#include "handretarget/core/plan_program.h"
 #include "handretarget/core/errors.h"
 
 namespace handretarget {
@@ -25,39 +26,110 @@ std::string shape_str(const PlanValue& v) {
   return "[" + std::to_string(v.rows()) + "," + std::to_string(v.cols()) + "]";
 }
 
-// Where a step reads or writes: buffer, first float, row stride. Buffer 0 is the plan's input.
-struct Ref {
-  int buf = -1;
-  Index off = 0, stride = 0;
-};
-
+// A step as run() reads it: PlanStep without its weights (those live in dense_ and consts_).
 struct Step {
-  enum class Kind { dense, affine, layer_norm, add_rows, attention, copy };
-  Kind kind = Kind::copy;
-  Ref x, y, r, k, v, scratch;  // r: dense residual; k, v: attention
+  PlanStepKind kind = PlanStepKind::copy;
+  PlanRef x, y, r, k, v, scratch;
   Index rows = 0, cols = 0;
   int index = -1;   // dense: its layer; affine / layer_norm / add_rows: first constant
   inference::Act act = inference::Act::none;
   float slope = 0.0f, eps = 0.0f;
   Index heads = 0, keys = 0;
+  const PlanKernel* kernel = nullptr;
 };
 
-// Buffer offsets in the workspace are multiples of 16 floats (64 bytes), like the weights.
 Index aligned(Index floats) { return (floats + inference::kPanel - 1) / inference::kPanel * inference::kPanel; }
+
+// Workspace places: a buffer lives from the first step that touches it to the last, and
+// buffers whose lives do not overlap share a place (the smallest free one that fits). A buffer
+// first written by a step never shares with one that step reads, so a dense step's output
+// cannot overlap its input. Buffer 0 (the input) and the output get none (-1).
+std::vector<Index> place_buffers(const PlanProgram& p, Index& total) {
+  const std::size_t n = p.buffers.size();
+  std::vector<std::size_t> first(n, p.steps.size()), last(n, 0);
+  for (std::size_t i = 0; i < p.steps.size(); ++i) {
+    const PlanStep& s = p.steps[i];
+    for (const PlanRef* r : {&s.x, &s.y, &s.r, &s.k, &s.v, &s.scratch}) {
+      if (r->buf < 0) continue;
+      const auto b = static_cast<std::size_t>(r->buf);
+      first[b] = std::min(first[b], i);
+      last[b] = std::max(last[b], i);
+    }
+  }
+  std::vector<Index> offsets(n, -1), place_floats(n, 0);
+  std::vector<std::pair<Index, Index>> free_places;  // (floats, offset)
+  total = 0;
+  for (std::size_t i = 0; i < p.steps.size(); ++i) {
+    for (std::size_t b = 1; b < n; ++b) {
+      if (first[b] != i || static_cast<int>(b) == p.output_buffer) continue;
+      const Index need = aligned(p.buffers[b]);
+      auto best = free_places.end();
+      for (auto it = free_places.begin(); it != free_places.end(); ++it) {
+        if (it->first >= need && (best == free_places.end() || it->first < best->first)) best = it;
+      }
+      if (best != free_places.end()) {
+        place_floats[b] = best->first;
+        offsets[b] = best->second;
+        free_places.erase(best);
+      } else {
+        place_floats[b] = need;
+        offsets[b] = total;
+        total += need;
+      }
+    }
+    for (std::size_t b = 1; b < n; ++b) {
+      if (last[b] == i && offsets[b] >= 0) free_places.emplace_back(place_floats[b], offsets[b]);
+    }
+  }
+  return offsets;
+}
 
 class BuiltPlan final : public InferencePlan {
  public:
-  BuiltPlan(Index in, Index out, std::vector<Step> steps, std::vector<PackedDense> dense,
-            std::vector<Eigen::VectorXf> consts, std::vector<Index> offsets, int output_buf,
-            Index workspace_floats)
-      : in_(in),
-        out_(out),
-        steps_(std::move(steps)),
-        dense_(std::move(dense)),
-        consts_(std::move(consts)),
-        offsets_(std::move(offsets)),
-        output_buf_(output_buf),
-        workspace_floats_(workspace_floats) {
+  explicit BuiltPlan(const PlanProgram& p)
+      : in_(p.input_floats), out_(p.output_floats()), output_buf_(p.output_buffer) {
+    offsets_ = place_buffers(p, workspace_floats_);
+    for (const PlanStep& ps : p.steps) {
+      Step s;
+      s.kind = ps.kind;
+      s.x = ps.x;
+      s.y = ps.y;
+      s.r = ps.r;
+      s.k = ps.k;
+      s.v = ps.v;
+      s.scratch = ps.scratch;
+      s.rows = ps.rows;
+      s.cols = ps.cols;
+      s.act = static_cast<inference::Act>(ps.act);
+      s.slope = ps.slope;
+      s.eps = ps.eps;
+      s.heads = ps.heads;
+      s.keys = ps.keys;
+      switch (ps.kind) {
+        case PlanStepKind::dense:
+          s.index = static_cast<int>(dense_.size());
+          dense_.emplace_back(ps.w, ps.b.data());
+          break;
+        case PlanStepKind::affine:
+        case PlanStepKind::layer_norm:
+          s.index = static_cast<int>(consts_.size());
+          consts_.push_back(ps.c0);
+          consts_.push_back(ps.c1);
+          break;
+        case PlanStepKind::add_rows:
+          s.index = static_cast<int>(consts_.size());
+          consts_.push_back(ps.c0);
+          break;
+        case PlanStepKind::kernel:
+          kernels_.push_back(ps.kernel);
+          s.kernel = ps.kernel.get();
+          break;
+        case PlanStepKind::attention:
+        case PlanStepKind::copy:
+          break;
+      }
+      steps_.push_back(s);
+    }
     // One weight stream in the order the steps read it (the lowering's order).
     std::vector<PackedDense*> order;
     for (PackedDense& d : dense_) order.push_back(&d);
@@ -87,15 +159,15 @@ class BuiltPlan final : public InferencePlan {
     ws.at[0] = const_cast<float*>(x);
     ws.at[static_cast<std::size_t>(output_buf_)] = y;
     const cpu::KernelTable& kt = cpu::kernels();
-    auto p = [&ws](const Ref& r) { return ws.at[static_cast<std::size_t>(r.buf)] + r.off; };
+    auto p = [&ws](const PlanRef& r) { return ws.at[static_cast<std::size_t>(r.buf)] + r.off; };
     for (const Step& s : steps_) {
       switch (s.kind) {
-        case Step::Kind::dense:
+        case PlanStepKind::dense:
           inference::dense_rows(kt, dense_[static_cast<std::size_t>(s.index)], p(s.x), s.rows,
                                 s.x.stride, p(s.y), s.y.stride, s.r.buf >= 0 ? p(s.r) : nullptr,
                                 s.r.stride, s.act, s.slope);
           break;
-        case Step::Kind::affine: {
+        case PlanStepKind::affine: {
           const Eigen::VectorXf& sc = consts_[static_cast<std::size_t>(s.index)];
           const Eigen::VectorXf& sh = consts_[static_cast<std::size_t>(s.index) + 1];
           for (Index r = 0; r < s.rows; ++r) {
@@ -104,22 +176,25 @@ class BuiltPlan final : public InferencePlan {
           }
           break;
         }
-        case Step::Kind::layer_norm:
+        case PlanStepKind::layer_norm:
           inference::layer_norm_rows(p(s.x), s.rows, s.cols, consts_[static_cast<std::size_t>(s.index)],
                                      consts_[static_cast<std::size_t>(s.index) + 1], s.eps);
           break;
-        case Step::Kind::add_rows:
+        case PlanStepKind::add_rows:
           Eigen::Map<Matrix>(p(s.x), s.rows, s.cols) +=
               Eigen::Map<const Matrix>(consts_[static_cast<std::size_t>(s.index)].data(), s.rows, s.cols);
           break;
-        case Step::Kind::attention:
+        case PlanStepKind::attention:
           attention(s, p(s.x), p(s.k), p(s.v), p(s.y), p(s.scratch));
           break;
-        case Step::Kind::copy:
+        case PlanStepKind::copy:
           for (Index r = 0; r < s.rows; ++r) {
             std::memcpy(p(s.y) + r * s.y.stride, p(s.x) + r * s.x.stride,
                         sizeof(float) * static_cast<std::size_t>(s.cols));
           }
+          break;
+        case PlanStepKind::kernel:
+          s.kernel->run(p(s.x), p(s.y));
           break;
       }
     }
@@ -150,9 +225,10 @@ class BuiltPlan final : public InferencePlan {
   std::vector<Step> steps_;
   std::vector<PackedDense> dense_;  // weights in arena_
   std::vector<Eigen::VectorXf> consts_;
+  std::vector<std::shared_ptr<const PlanKernel>> kernels_;
   std::vector<Index> offsets_;      // per buffer, in the workspace; -1: input or output
   int output_buf_;
-  Index workspace_floats_;
+  Index workspace_floats_ = 0;
   inference::PackedArena arena_;
 };
 
@@ -187,9 +263,7 @@ struct PlanBuilder::Impl {
   std::vector<Index> buffer_floats;  // 0: the input
   std::vector<int> versions;
   std::vector<std::pair<Eigen::VectorXf, Eigen::VectorXf>> affines;
-  std::vector<PackedDense> dense;
-  std::vector<Eigen::VectorXf> consts;
-  std::vector<Step> steps;
+  std::vector<PlanStep> steps;
   bool finished = false;
 
   PlanValue fresh(Index rows, Index cols) {
@@ -212,10 +286,10 @@ struct PlanBuilder::Impl {
                              " reads a value that an in-place step has overwritten since");
     }
   }
-  static Ref ref(const PlanValue& v) { return Ref{v.buffer_, v.offset_, v.stride_}; }
+  static PlanRef ref(const PlanValue& v) { return PlanRef{v.buffer_, v.offset_, v.stride_}; }
   // A step reading from's rows into to's.
-  static Step rowwise(Step::Kind kind, const PlanValue& from, const PlanValue& to) {
-    Step s;
+  static PlanStep rowwise(PlanStepKind kind, const PlanValue& from, const PlanValue& to) {
+    PlanStep s;
     s.kind = kind;
     s.x = ref(from);
     s.y = ref(to);
@@ -223,18 +297,27 @@ struct PlanBuilder::Impl {
     s.cols = from.cols_;
     return s;
   }
-  void copy(const PlanValue& from, const PlanValue& to) { steps.push_back(rowwise(Step::Kind::copy, from, to)); }
+  void copy(const PlanValue& from, const PlanValue& to) { steps.push_back(rowwise(PlanStepKind::copy, from, to)); }
   // The value with its pending affine computed (a step into a fresh buffer), or v itself.
   PlanValue materialize(const PlanValue& v, const char* op) {
     check(v, op);
     if (v.affine_ < 0) return v;
     const PlanValue y = fresh(v.rows_, v.cols_);
-    Step s = rowwise(Step::Kind::affine, v, y);
-    s.index = static_cast<int>(consts.size());
-    consts.push_back(affines[static_cast<std::size_t>(v.affine_)].first);
-    consts.push_back(affines[static_cast<std::size_t>(v.affine_)].second);
-    steps.push_back(s);
+    PlanStep s = rowwise(PlanStepKind::affine, v, y);
+    s.c0 = affines[static_cast<std::size_t>(v.affine_)].first;
+    s.c1 = affines[static_cast<std::size_t>(v.affine_)].second;
+    steps.push_back(std::move(s));
     return y;
+  }
+  // v as one contiguous block of floats: itself, or a copy.
+  PlanValue contiguous(const PlanValue& v, const char* op) {
+    PlanValue w = materialize(v, op);
+    if (w.rows_ > 1 && w.stride_ != w.cols_) {
+      const PlanValue c = fresh(w.rows_, w.cols_);
+      copy(w, c);
+      w = c;
+    }
+    return w;
   }
   // For an in-place step: v itself when it may be overwritten (not the caller's input, rows
   // contiguous), else a copy. The result's buffer gets a new version.
@@ -276,7 +359,7 @@ PlanValue PlanBuilder::dense(const PlanValue& x, const Matrix& w, const Matrix& 
                      "," + std::to_string(w.cols()) + "] and bias [" + std::to_string(bias.rows()) +
                      "," + std::to_string(bias.cols()) + "]: x.cols must equal W.cols, bias be [1,out]");
   }
-  Step s;
+  PlanStep s;
   if (options.residual.defined()) {
     const PlanValue r = m.materialize(options.residual, "dense residual");
     if (r.rows_ != x.rows_ || r.cols_ != w.rows()) {
@@ -295,15 +378,16 @@ PlanValue PlanBuilder::dense(const PlanValue& x, const Matrix& w, const Matrix& 
     wf = wf * sc.asDiagonal();
   }
   const PlanValue y = m.fresh(x.rows_, w.rows());
-  s.kind = Step::Kind::dense;
+  s.kind = PlanStepKind::dense;
   s.x = Impl::ref(x);
   s.y = Impl::ref(y);
   s.rows = x.rows_;
-  s.index = static_cast<int>(m.dense.size());
-  s.act = static_cast<inference::Act>(options.act);
+  s.cols = x.cols_;
+  s.act = options.act;
   s.slope = options.slope;
-  m.dense.emplace_back(wf, b.data());
-  m.steps.push_back(s);
+  s.w = std::move(wf);
+  s.b = std::move(b);
+  m.steps.push_back(std::move(s));
   return y;
 }
 
@@ -326,12 +410,11 @@ PlanValue PlanBuilder::layer_norm(const PlanValue& x, const Matrix& gamma, const
                      " weights and " + std::to_string(beta.size()) + " biases");
   }
   const PlanValue v = m.writable(x, "layer_norm");
-  Step s = Impl::rowwise(Step::Kind::layer_norm, v, v);  // in place
+  PlanStep s = Impl::rowwise(PlanStepKind::layer_norm, v, v);  // in place
   s.eps = eps;
-  s.index = static_cast<int>(m.consts.size());
-  m.consts.emplace_back(Eigen::Map<const Eigen::VectorXf>(gamma.data(), gamma.size()));
-  m.consts.emplace_back(Eigen::Map<const Eigen::VectorXf>(beta.data(), beta.size()));
-  m.steps.push_back(s);
+  s.c0 = Eigen::Map<const Eigen::VectorXf>(gamma.data(), gamma.size());
+  s.c1 = Eigen::Map<const Eigen::VectorXf>(beta.data(), beta.size());
+  m.steps.push_back(std::move(s));
   return v;
 }
 
@@ -342,10 +425,9 @@ PlanValue PlanBuilder::add_rows(const PlanValue& x, const Matrix& table) {
                      std::to_string(table.rows()) + "," + std::to_string(table.cols()) + "]");
   }
   const PlanValue v = m.writable(x, "add_rows");
-  Step s = Impl::rowwise(Step::Kind::add_rows, v, v);  // in place
-  s.index = static_cast<int>(m.consts.size());
-  m.consts.emplace_back(Eigen::Map<const Eigen::VectorXf>(table.data(), table.size()));
-  m.steps.push_back(s);
+  PlanStep s = Impl::rowwise(PlanStepKind::add_rows, v, v);  // in place
+  s.c0 = Eigen::Map<const Eigen::VectorXf>(table.data(), table.size());
+  m.steps.push_back(std::move(s));
   return v;
 }
 
@@ -362,8 +444,8 @@ PlanValue PlanBuilder::attention(const PlanValue& q, const PlanValue& k, const P
   }
   const PlanValue o = m.fresh(qm.rows_, qm.cols_);
   const PlanValue scratch = m.fresh(1, km.rows_);
-  Step s;
-  s.kind = Step::Kind::attention;
+  PlanStep s;
+  s.kind = PlanStepKind::attention;
   s.x = Impl::ref(qm);
   s.k = Impl::ref(km);
   s.v = Impl::ref(vm);
@@ -373,7 +455,7 @@ PlanValue PlanBuilder::attention(const PlanValue& q, const PlanValue& k, const P
   s.cols = qm.cols_;
   s.keys = km.rows_;
   s.heads = heads;
-  m.steps.push_back(s);
+  m.steps.push_back(std::move(s));
   return o;
 }
 
@@ -402,7 +484,28 @@ PlanValue PlanBuilder::concat_cols(const std::vector<PlanValue>& parts) {
   return y;
 }
 
-std::unique_ptr<InferencePlan> PlanBuilder::finish(const PlanValue& y) {
+PlanValue PlanBuilder::kernel(const PlanValue& x, std::shared_ptr<const PlanKernel> k) {
+  Impl& m = *impl_;
+  if (!k) throw std::logic_error("plan: kernel step without a kernel");
+  const PlanValue v = m.contiguous(x, "kernel");
+  if (v.rows_ * v.cols_ != k->input_floats() || k->output_floats() <= 0) {
+    throw ShapeError("plan: kernel " + k->kind() + " takes " + std::to_string(k->input_floats()) +
+                     " floats, given " + shape_str(v));
+  }
+  const PlanValue y = m.fresh(1, k->output_floats());
+  PlanStep s;
+  s.kind = PlanStepKind::kernel;
+  s.x = Impl::ref(v);
+  s.x.stride = v.rows_ * v.cols_;
+  s.y = Impl::ref(y);
+  s.rows = 1;
+  s.cols = v.rows_ * v.cols_;
+  s.kernel = std::move(k);
+  m.steps.push_back(std::move(s));
+  return y;
+}
+
+PlanProgram PlanBuilder::finish_program(const PlanValue& y) {
   Impl& m = *impl_;
   const PlanValue v = m.materialize(y, "finish");
   const Index out_floats = v.rows_ * v.cols_;
@@ -416,48 +519,18 @@ std::unique_ptr<InferencePlan> PlanBuilder::finish(const PlanValue& y) {
     out_buf = c.buffer_;
   }
   m.finished = true;
-  // Workspace places: a buffer lives from the first step that touches it to the last, and
-  // buffers whose lives do not overlap share a place (the smallest free one that fits). A buffer
-  // first written by a step never shares with one that step reads, so a dense step's output
-  // cannot overlap its input.
-  const std::size_t n = m.buffer_floats.size();
-  std::vector<std::size_t> first(n, m.steps.size()), last(n, 0);
-  for (std::size_t i = 0; i < m.steps.size(); ++i) {
-    const Step& s = m.steps[i];
-    for (const Ref* r : {&s.x, &s.y, &s.r, &s.k, &s.v, &s.scratch}) {
-      if (r->buf < 0) continue;
-      const auto b = static_cast<std::size_t>(r->buf);
-      first[b] = std::min(first[b], i);
-      last[b] = std::max(last[b], i);
-    }
-  }
-  std::vector<Index> offsets(n, -1), place_floats(n, 0);
-  std::vector<std::pair<Index, Index>> free_places;  // (floats, offset)
-  Index total = 0;
-  for (std::size_t i = 0; i < m.steps.size(); ++i) {
-    for (std::size_t b = 1; b < n; ++b) {
-      if (first[b] != i || static_cast<int>(b) == out_buf) continue;
-      const Index need = aligned(m.buffer_floats[b]);
-      auto best = free_places.end();
-      for (auto it = free_places.begin(); it != free_places.end(); ++it) {
-        if (it->first >= need && (best == free_places.end() || it->first < best->first)) best = it;
-      }
-      if (best != free_places.end()) {
-        place_floats[b] = best->first;
-        offsets[b] = best->second;
-        free_places.erase(best);
-      } else {
-        place_floats[b] = need;
-        offsets[b] = total;
-        total += need;
-      }
-    }
-    for (std::size_t b = 1; b < n; ++b) {
-      if (last[b] == i && offsets[b] >= 0) free_places.emplace_back(place_floats[b], offsets[b]);
-    }
-  }
-  return std::make_unique<BuiltPlan>(m.input_floats, out_floats, std::move(m.steps), std::move(m.dense),
-                                     std::move(m.consts), std::move(offsets), out_buf, total);
+  PlanProgram p;
+  p.input_floats = m.input_floats;
+  p.buffers = std::move(m.buffer_floats);
+  p.output_buffer = out_buf;
+  p.steps = std::move(m.steps);
+  return p;
+}
+
+std::unique_ptr<InferencePlan> PlanBuilder::finish(const PlanValue& y) { return make_plan(finish_program(y)); }
+
+std::unique_ptr<InferencePlan> make_plan(const PlanProgram& program) {
+  return std::make_unique<BuiltPlan>(program);
 }
 
 }  // namespace handretarget

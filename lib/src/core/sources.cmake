@@ -10,6 +10,7 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/quote.cpp
   ${CMAKE_CURRENT_LIST_DIR}/onnx_graph.cpp
   ${CMAKE_CURRENT_LIST_DIR}/inference_plan.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/plan_program.cpp
   ${CMAKE_CURRENT_LIST_DIR}/paths.cpp
   ${CMAKE_CURRENT_LIST_DIR}/ops/elementwise.cpp
   ${CMAKE_CURRENT_LIST_DIR}/ops/matmul.cpp

@@ -42,6 +42,10 @@ OnnxValue TargetEncoding::lower_decode_onnx(const OnnxValue&) const {
   throw ConfigError("encoding '" + name() + "' has no ONNX lowering of its decoder; it cannot be exported");
 }
 
+PlanValue TargetEncoding::lower_decode_plan(PlanBuilder&, const PlanValue&) const {
+  throw ConfigError("encoding '" + name() + "' has no plan lowering of its decoder; its model file cannot hold a plan");
+}
+
 std::unique_ptr<TargetEncoding> make_encoding(const HandLayout& layout, const nlohmann::json& spec) {
   if (!spec.is_object()) {
     throw ConfigError("encoding: expected an object like {\"name\": \"euler-sincos\"}, got " + json_excerpt(spec));

@@ -1,4 +1,5 @@
 #include "handretarget/data/euler_encoding.h"
+#include "handretarget/data/plan_steps.h"
 
 #include <algorithm>
 #include <cmath>
@@ -201,6 +202,11 @@ OnnxValue SinCosEncoding::lower_decode_onnx(const OnnxValue& encoded) const {
   return onnx_concat(parts, 1).take(1, position_of);
 }
 
+PlanValue SinCosEncoding::lower_decode_plan(PlanBuilder& b, const PlanValue& encoded) const {
+  return b.kernel(encoded, make_degrees_from_sincos_kernel(column_of_, std::vector<int>(is_sincos_.begin(), is_sincos_.end()),
+                                                           n_encoded_));
+}
+
 std::vector<int> SinCosEncoding::finger_sizes() const { return finger_sizes_for(layout_, is_sincos_); }
 
 std::vector<std::string> SinCosEncoding::column_names() const {
@@ -274,6 +280,10 @@ void RawEulerEncoding::decode_row(const float* enc, float* angles_out) const {
 OnnxValue RawEulerEncoding::lower_decode_onnx(const OnnxValue& encoded) const {
   OnnxGraph::Scope scope(encoded.graph(), "decode_euler_raw");
   return lower_wrap_degrees_onnx(encoded);
+}
+
+PlanValue RawEulerEncoding::lower_decode_plan(PlanBuilder& b, const PlanValue& encoded) const {
+  return b.kernel(encoded, make_wrap_degrees_kernel(layout_.n_angles()));
 }
 
 std::vector<int> RawEulerEncoding::finger_sizes() const { return finger_sizes_for(layout_, {}); }

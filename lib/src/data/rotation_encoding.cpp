@@ -3,6 +3,8 @@
 #include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
+#include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -10,6 +12,7 @@
 #include "handretarget/core/shape.h"
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/quote.h"
+#include "handretarget/data/plan_steps.h"
 #include "handretarget/data/rotation.h"
 
 namespace handretarget {
@@ -17,6 +20,45 @@ namespace handretarget {
 namespace {
 
 constexpr int kMaxPerJoint = 6;
+
+Eigen::Matrix3d gram_schmidt(const Eigen::Vector3d& a1, const Eigen::Vector3d& a2);
+
+Eigen::Matrix3d rot6d_to_matrix(const double* in) {
+  return gram_schmidt(Eigen::Vector3d(in[0], in[1], in[2]), Eigen::Vector3d(in[3], in[4], in[5]));
+}
+Eigen::Matrix3d quat_components_to_matrix(const double* in) {
+  return quat_to_matrix(Quat{in[0], in[1], in[2], in[3]});  // normalises; ~0 -> identity
+}
+
+// decode_row of either encoding as a plan step (data/plan_steps.h).
+class JointRotationKernel final : public PlanKernel {
+ public:
+  JointRotationKernel(std::string kind, int joints) : kind_(std::move(kind)), joints_(joints) {
+    k_ = kind_ == "rot6d_to_euler" ? 6 : 4;
+    decode_ = kind_ == "rot6d_to_euler" ? rot6d_to_matrix : quat_components_to_matrix;
+  }
+  std::string kind() const override { return kind_; }
+  Index input_floats() const override { return Index{k_} * joints_; }
+  Index output_floats() const override { return Index{kAnglesPerJoint} * joints_; }
+  void run(const float* enc, float* angles_out) const override {
+    // As JointRotationEncoding::decode_row.
+    std::array<double, kMaxPerJoint> buf{};
+    for (int j = 0; j < joints_; ++j) {
+      for (int c = 0; c < k_; ++c) buf[c] = enc[k_ * j + c];
+      const Eigen::Vector3d e = matrix_to_unity_euler(decode_(buf.data()));
+      for (int a = 0; a < kAnglesPerJoint; ++a) {
+        const float v = static_cast<float>(e[a]);
+        angles_out[kAnglesPerJoint * j + a] = v <= -180.0f ? 180.0f : v;
+      }
+    }
+  }
+  nlohmann::json fields() const override { return {{"joints", joints_}}; }
+
+ private:
+  std::string kind_;
+  int joints_ = 0, k_ = 0;
+  Eigen::Matrix3d (*decode_)(const double*) = nullptr;
+};
 
 // Shared by both encodings: a fixed number of columns per joint, joint-major, so the columns
 // of a finger (3 joints) are contiguous as TargetEncoding requires.
@@ -90,6 +132,10 @@ class JointRotationEncoding : public TargetEncoding {
         angles_out[kAnglesPerJoint * j + a] = v <= -180.0f ? 180.0f : v;
       }
     }
+  }
+
+  PlanValue lower_decode_plan(PlanBuilder& b, const PlanValue& encoded) const override {
+    return b.kernel(encoded, make_joint_rotation_kernel(name() + "_to_euler", layout_.n_joints()));
   }
 
   // encoded [N, J k] -> [N, J, k] -> k component values [N, J] -> the joint's rotation matrix ->
@@ -199,9 +245,7 @@ class Rot6dEncoding final : public JointRotationEncoding {
       out[3 + c] = r(c, 1);
     }
   }
-  Eigen::Matrix3d decode_joint(const double* in) const override {
-    return gram_schmidt(Eigen::Vector3d(in[0], in[1], in[2]), Eigen::Vector3d(in[3], in[4], in[5]));
-  }
+  Eigen::Matrix3d decode_joint(const double* in) const override { return rot6d_to_matrix(in); }
   OnnxRotation lower_decode_joint_onnx(const std::vector<OnnxValue>& c) const override {
     return lower_gram_schmidt_onnx({c[0], c[1], c[2]}, {c[3], c[4], c[5]});
   }
@@ -270,9 +314,7 @@ class QuatEncoding final : public JointRotationEncoding {
     out[2] = q.y;
     out[3] = q.z;
   }
-  Eigen::Matrix3d decode_joint(const double* in) const override {
-    return quat_to_matrix(Quat{in[0], in[1], in[2], in[3]});  // normalises; ~0 -> identity
-  }
+  Eigen::Matrix3d decode_joint(const double* in) const override { return quat_components_to_matrix(in); }
   OnnxRotation lower_decode_joint_onnx(const std::vector<OnnxValue>& c) const override {
     return lower_quat_to_matrix_onnx({c[0], c[1], c[2], c[3]});
   }
@@ -336,6 +378,13 @@ std::unique_ptr<TargetEncoding> make_rotation_encoding(const HandLayout& layout,
   }
   throw ConfigError("encoding: key 'name': unknown rotation encoding " + quote_excerpt(name) +
                     " (expected \"rot6d\" or \"quat\")");
+}
+
+std::shared_ptr<const PlanKernel> make_joint_rotation_kernel(const std::string& kind, int joints) {
+  if (kind != "rot6d_to_euler" && kind != "quat_to_euler") {
+    throw std::logic_error("make_joint_rotation_kernel: unknown kind " + kind);
+  }
+  return std::make_shared<JointRotationKernel>(kind, joints);
 }
 
 }  // namespace handretarget

@@ -12,5 +12,6 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/pipeline.cpp
   ${CMAKE_CURRENT_LIST_DIR}/synthetic.cpp
   ${CMAKE_CURRENT_LIST_DIR}/skeleton.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/plan_steps.cpp
 )
 target_sources(handretarget PRIVATE ${CMAKE_CURRENT_LIST_DIR}/rotation_encoding.cpp)

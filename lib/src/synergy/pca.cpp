@@ -9,6 +9,7 @@
 #include "handretarget/core/errors.h"
 #include "handretarget/core/shape.h"
 #include "handretarget/core/json_reader.h"
+#include "handretarget/data/plan_steps.h"
 
 namespace handretarget {
 
@@ -116,6 +117,10 @@ void Pca::inverse_transform_row(const float* z, float* out) const {
     const float* row = components_f_.data() + c * d;
     for (Index j = 0; j < d; ++j) out[j] += zc * row[j];
   }
+}
+
+PlanValue Pca::lower_inverse_plan(PlanBuilder& b, const PlanValue& z) const {
+  return b.kernel(z, make_combine_rows_kernel(components_f_, Eigen::VectorXf(mean_f_.transpose())));
 }
 
 OnnxValue Pca::lower_inverse_onnx(const OnnxValue& z) const {

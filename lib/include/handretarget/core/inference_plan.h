@@ -19,10 +19,18 @@
 // weights of every dense step sit in one buffer in the order run() reads them. A value that an
 // in-place step has overwritten must not be used again: the builder throws std::logic_error
 // (a bug in lowering code, not a user error).
+//
+// Step kinds defined above core (a target encoding's decode, the scaler's inverse, ...) join a
+// plan as PlanKernels (kernel()). The finished step list is data (PlanProgram,
+// core/plan_program.h): finish_program() returns it, make_plan() runs it, and it is written to
+// and read from the model file's plan section (docs/model-format.md).
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "handretarget/core/tensor.h"
 
@@ -49,6 +57,29 @@ class InferencePlan {
 enum class PlanAct { none, leaky_relu, gelu };
 
 class PlanBuilder;
+struct PlanProgram;
+
+// A named float block of a serialised step (a tensor of the model file).
+struct PlanBlob {
+  std::string field;  // e.g. "weight"
+  Matrix value;
+};
+
+// A step kind defined above core: maps input_floats() contiguous floats to output_floats()
+// floats. run() must not allocate, lock or keep state (plans are shared between threads).
+class PlanKernel {
+ public:
+  virtual ~PlanKernel() = default;
+  // The step's "kind" in the serialised plan; core's own kinds are reserved.
+  virtual std::string kind() const = 0;
+  virtual Index input_floats() const = 0;
+  virtual Index output_floats() const = 0;
+  virtual void run(const float* x, float* y) const = 0;
+  // The step's own fields in the serialised plan (a JSON object merged into the step's; keys
+  // "kind", "x", "y" are taken) and its float blobs.
+  virtual nlohmann::json fields() const = 0;
+  virtual std::vector<PlanBlob> blobs() const { return {}; }
+};
 
 // A [rows, cols] block of a plan buffer (row stride stride()). Cheap to copy; meaningful only
 // with the builder that made it.
@@ -67,6 +98,29 @@ class PlanValue {
 
  private:
   friend class PlanBuilder;
+struct PlanProgram;
+
+// A named float block of a serialised step (a tensor of the model file).
+struct PlanBlob {
+  std::string field;  // e.g. "weight"
+  Matrix value;
+};
+
+// A step kind defined above core: maps input_floats() contiguous floats to output_floats()
+// floats. run() must not allocate, lock or keep state (plans are shared between threads).
+class PlanKernel {
+ public:
+  virtual ~PlanKernel() = default;
+  // The step's "kind" in the serialised plan; core's own kinds are reserved.
+  virtual std::string kind() const = 0;
+  virtual Index input_floats() const = 0;
+  virtual Index output_floats() const = 0;
+  virtual void run(const float* x, float* y) const = 0;
+  // The step's own fields in the serialised plan (a JSON object merged into the step's; keys
+  // "kind", "x", "y" are taken) and its float blobs.
+  virtual nlohmann::json fields() const = 0;
+  virtual std::vector<PlanBlob> blobs() const { return {}; }
+};
   int buffer_ = -1;
   Index offset_ = 0, rows_ = 0, cols_ = 0, stride_ = 0;
   int version_ = 0;  // the buffer's version when this value was made (in-place steps bump it)
@@ -102,10 +156,15 @@ class PlanBuilder {
   PlanValue attention(const PlanValue& q, const PlanValue& k, const PlanValue& v, Index heads);
   // [n, c_i] values side by side -> [n, sum c_i].
   PlanValue concat_cols(const std::vector<PlanValue>& parts);
+  // x's rows * cols floats (contiguous after any pending affine) -> [1, k->output_floats()].
+  // ShapeError unless x holds k->input_floats() floats.
+  PlanValue kernel(const PlanValue& x, std::shared_ptr<const PlanKernel> k);
 
   // The plan computing y: its rows * cols floats, row after row, are the plan's output. The
   // builder is spent afterwards.
   std::unique_ptr<InferencePlan> finish(const PlanValue& y);
+  // The same plan as data (make_plan(finish_program(y)) is finish(y)).
+  PlanProgram finish_program(const PlanValue& y);
 
  private:
   struct Impl;

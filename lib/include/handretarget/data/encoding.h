@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "handretarget/core/inference_plan.h"
 #include "handretarget/core/onnx_graph.h"
 #include "handretarget/data/hand_layout.h"
 
@@ -37,6 +38,10 @@ class TargetEncoding {
   // [N, n_angles] degrees in (-180, 180], the same canonical values up to float rounding. The
   // default throws ConfigError naming the encoding.
   virtual OnnxValue lower_decode_onnx(const OnnxValue& encoded) const;
+  // decode_row as a plan step (data/plan_steps.h; the serialised plan's last step): encoded,
+  // n_encoded() floats -> [1, n_angles] degrees, bit for bit decode_row's. The default throws
+  // ConfigError naming the encoding.
+  virtual PlanValue lower_decode_plan(PlanBuilder& b, const PlanValue& encoded) const;
   // Encoded columns per finger, in layout order; they sum to n_encoded().
   virtual std::vector<int> finger_sizes() const = 0;
   // A name per encoded column, e.g. "Joint1Tx.sin", for reports.

@@ -41,6 +41,7 @@ class SinCosEncoding : public TargetEncoding {
   // Gathers the sin, cos and degree columns, decodes each group at once and gathers the
   // angles back into layout order.
   OnnxValue lower_decode_onnx(const OnnxValue& encoded) const override;
+  PlanValue lower_decode_plan(PlanBuilder& b, const PlanValue& encoded) const override;
   std::vector<int> finger_sizes() const override;
   std::vector<std::string> column_names() const override;
   nlohmann::json to_json() const override;
@@ -72,6 +73,7 @@ class RawEulerEncoding : public TargetEncoding {
   Eigen::MatrixXd decode(const Eigen::MatrixXd& encoded) const override;
   void decode_row(const float* enc, float* angles_out) const override;
   OnnxValue lower_decode_onnx(const OnnxValue& encoded) const override;
+  PlanValue lower_decode_plan(PlanBuilder& b, const PlanValue& encoded) const override;
   std::vector<int> finger_sizes() const override;
   std::vector<std::string> column_names() const override;
   nlohmann::json to_json() const override { return {{"name", name()}}; }

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "handretarget/core/inference_plan.h"
 #include "handretarget/core/onnx_graph.h"
 
 namespace handretarget {
@@ -40,6 +41,8 @@ class Pca {
   // inverse_transform as ONNX nodes: z:[N, k] -> z * components + mean (MatMul, Add; the float
   // copies inverse_transform_row uses).
   OnnxValue lower_inverse_onnx(const OnnxValue& z) const;
+  // inverse_transform_row as a plan step (combine_rows, data/plan_steps.h), bit for bit.
+  PlanValue lower_inverse_plan(PlanBuilder& b, const PlanValue& z) const;
 
   bool fitted() const { return components_.rows() > 0; }
   int n_components() const { return static_cast<int>(components_.rows()); }
