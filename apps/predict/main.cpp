@@ -13,6 +13,7 @@
 #include "handretarget/data/csv.h"
 #include "handretarget/export/onnx_export.h"
 #include "handretarget/io/model_checkpoint.h"
+#include "handretarget/io/model_plan.h"
 #include "handretarget/io/output_paths.h"
 #include "handretarget/serve/glove_inputs.h"
 #include "handretarget/serve/predictor.h"
@@ -293,6 +294,7 @@ int main(int argc, char** argv) {
   CsvArgs csv_args;
   ExportArgs export_args;
   std::string info_model;
+  std::string upgrade_model, upgrade_out;
   CLI::App* serve = hr::cli::add_command(
       app, "serve", "serve the glove protocol over TCP",
       "The protocol (docs/wire-protocol.md): 16-byte requests of 4 little-endian float32, replies of n_angles\n"
@@ -306,6 +308,13 @@ int main(int argc, char** argv) {
   define_csv(*csv, csv_args);
   CLI::App* info = app.add_subcommand("info", "describe a model: layout, encoding, architecture, training figures");
   info->add_option("--model", info_model, "the model file")->required()->type_name("FILE");
+  CLI::App* upgrade = hr::cli::add_command(
+      app, "upgrade", "rewrite a model file of an older format version in the current one",
+      "Reads a version-1 or version-2 model file and writes the same model as version 3, which adds the plan\n"
+      "section (the whole prediction as a step list, docs/model-format.md) that the C# runtime reads. --out must\n"
+      "not exist; a file already of the current version is refused.");
+  upgrade->add_option("--model", upgrade_model, "the older model file")->required()->type_name("FILE");
+  upgrade->add_option("--out", upgrade_out, "the new model file (must not exist)")->required()->type_name("FILE");
   CLI::App* exp = hr::cli::add_command(
       app, "export", "write the whole prediction pipeline as an ONNX model",
       "Input glove [N, T, 4]; outputs angles [N, n_angles] (degrees, what the server replies) and rotations\n"
@@ -332,6 +341,12 @@ int main(int argc, char** argv) {
     if (*serve) return run_serve(serve_args);
     if (*csv) return run_csv(csv_args);
     if (*exp) return run_export(export_args);
+    if (*upgrade) {
+      const hr::TrainedModel m = hr::upgrade_model_file(upgrade_model, upgrade_out);
+      std::printf("wrote %s: model format version %u (was %u), with its plan section; %s\n", upgrade_out.c_str(),
+                  hr::kModelFormatVersion, m.format_version, m.summary().c_str());
+      return 0;
+    }
     if (*view) {
       return hr::app::run_view(view_args, [&](const std::string& bytes) {
         return load_predictor(view_args.model, view_args.allow_incomplete, bytes);

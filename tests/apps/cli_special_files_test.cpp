@@ -108,6 +108,7 @@ TEST_CASE("every output of every command that is a FIFO, device node or socket i
        "model.hrm"},
       {&p, {"csv", "--model", d.model, "--in", d.csv, "--out", "@"}, "--out", "", ""},
       {&p, {"export", "--model", d.model, "--out", "@"}, "--out", "", ""},
+      {&p, {"upgrade", "--model", d.model, "--out", "@"}, "--out", "", ""},
       {&p, {"view", "--model", d.model, "--data", d.csv, "--out", d / "page"}, "--out", d / "page", "data.js"},
   };
   int n = 0;

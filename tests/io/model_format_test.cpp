@@ -1,5 +1,6 @@
-// Model file format version 2: a file CRC-32 over bytes 16..end covers the header too, so no
-// single-bit flip anywhere in a file loads. Version 1 files (header
+// Model file format versions 2 and 3 (version 3 adds the plan section, tests/io/model_plan_test.cpp):
+// a file CRC-32 over bytes 16..end covers the header too, so no single-bit flip anywhere in a file
+// loads. Version 1 files (header
 // unprotected) still load and say so; tests/io/fixtures/fcnn_v1.hrm is one, written by the
 // version-1 writer (tests/io/fixtures/README.md).
 #include <cstdint>
@@ -74,16 +75,16 @@ TEST_CASE("crc32 is the IEEE/zlib CRC-32", "[io][model-file][format]") {
   CHECK(crc32("") == 0u);
 }
 
-TEST_CASE("the writer writes version 2 with a file checksum over bytes 16..end", "[io][model-file][format]") {
+TEST_CASE("the writer writes version 3 with a file checksum over bytes 16..end", "[io][model-file][format]") {
   const std::string& f = v2_file();
   CHECK(std::memcmp(f.data(), "HRTMODEL", 8) == 0);
-  CHECK(u32_at(f, 8) == 2u);
+  CHECK(u32_at(f, 8) == 3u);
   CHECK(u32_at(f, 12) == crc32(std::string_view(f).substr(16)));
   const ParsedModelFile p = parse_model_file(f, "v2.hrm");
-  CHECK(p.format_version == 2u);
+  CHECK(p.format_version == 3u);
   CHECK(p.header_protected);
   const TrainedModel m = parse_trained_model(f, "v2.hrm");
-  CHECK(m.format_version == 2u);
+  CHECK(m.format_version == 3u);
   CHECK(m.header_protected);
   CHECK(m.file_warning().empty());
   CHECK_THAT(m.summary(), !Catch::Contains("unprotected"));
@@ -111,9 +112,9 @@ TEST_CASE("a version-1 file still loads, reported as having an unprotected heade
   CHECK_THAT(m.summary(), Catch::Contains("unprotected header"));
   CHECK(m.context() == 2);
 
-  // Saving it again writes version 2, with the same predictions.
+  // Saving it again writes the current version, with the same predictions.
   const std::string again = serialize_trained_model(m);
-  CHECK(u32_at(again, 8) == 2u);
+  CHECK(u32_at(again, 8) == 3u);
   const TrainedModel m2 = parse_trained_model(again, "again.hrm");
   CHECK(m2.header_protected);
   Eigen::MatrixXd x(3, 8);
@@ -133,9 +134,9 @@ TEST_CASE("in a version-1 file header flips can load: what version 2 fixes", "[i
 
 TEST_CASE("unknown format versions are refused naming both versions", "[io][model-file][format]") {
   std::string f = v2_file();
-  set_u32(f, 8, 3);
+  set_u32(f, 8, 4);
   CHECK_THROWS_WITH(parse_model_file(f, "new.hrm"),
-                    Catch::Contains("new.hrm") && Catch::Contains("format version 3") && Catch::Contains("1 to 2"));
+                    Catch::Contains("new.hrm") && Catch::Contains("format version 4") && Catch::Contains("1 to 3"));
   set_u32(f, 8, 0);
   CHECK_THROWS_WITH(parse_model_file(f, "zero.hrm"), Catch::Contains("format version 0"));
 }

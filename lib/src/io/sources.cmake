@@ -5,4 +5,5 @@ target_sources(handretarget PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/model_checkpoint.cpp
   ${CMAKE_CURRENT_LIST_DIR}/model_file.cpp
   ${CMAKE_CURRENT_LIST_DIR}/trained_model.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/model_plan.cpp
 )

@@ -9,6 +9,7 @@
 #include "handretarget/core/json_reader.h"
 #include "handretarget/core/quote.h"
 #include "handretarget/io/atomic_file.h"
+#include "handretarget/io/model_plan.h"
 #include "handretarget/io/model_file.h"
 #include "handretarget/models/fcnn.h"
 #include "handretarget/models/transformer.h"
@@ -174,6 +175,7 @@ std::string serialize_trained_model(const TrainedModel& m) {
     }
     header["synergy"] = syn;
   }
+  add_plan_section(m, header, tensors);
   return serialize_model_file(std::move(header), tensors);
 }
 
@@ -263,6 +265,11 @@ TrainedModel parse_trained_model(std::string_view bytes, const std::string& name
                      (m.outputs_are_components() ? "the PCA (synergy mode pca-output) has "
                                                  : "the encoding expects ") +
                      std::to_string(expected_outputs));
+  }
+  if (m.format_version >= 3) {
+    m.stored_plan = read_plan_section(h, file.tensors, name, m.model->input_size(), m.layout.n_angles());
+  } else {
+    ignore_plan_section(file.tensors);
   }
   // Every state entry must be present exactly once with its shape; nothing extra.
   auto state = m.model->named_state();

@@ -3,7 +3,7 @@
 //
 // Layout (all integers little-endian):
 //   bytes 0..7    magic "HRTMODEL"
-//   bytes 8..11   uint32 format version (kModelFormatVersion = 2; version 1 is still read)
+//   bytes 8..11   uint32 format version (kModelFormatVersion = 3; versions 1 and 2 are still read)
 //   bytes 12..15  uint32 CRC-32 (IEEE, as zlib) of every byte from offset 16 to the end of the
 //                 file; in version 1 a reserved 0, so a version-1 header is not checksummed
 //   bytes 16..23  uint64 header length H (at most kMaxHeaderBytes)
@@ -11,7 +11,8 @@
 //                      with offsets in bytes from the start of the data section; "data_bytes"
 //                      and "data_crc32" describe the data section
 //   bytes 24+H..  data section: each tensor's r*c float32 values, row-major, little-endian
-// docs/model-format.md describes the header's fields.
+// docs/model-format.md describes the header's fields. Version 3 adds the plan section (header
+// "plan" and tensors "plan.*", io/model_plan.h); the container is that of version 2.
 #pragma once
 
 #include <cstdint>
@@ -26,8 +27,9 @@
 namespace handretarget {
 
 inline constexpr char kModelMagic[8] = {'H', 'R', 'T', 'M', 'O', 'D', 'E', 'L'};
-// What the writer writes; the reader also reads version 1 (unprotected header).
-inline constexpr std::uint32_t kModelFormatVersion = 2;
+// What the writer writes; the reader also reads versions 2 (no plan section) and 1 (no plan,
+// unprotected header).
+inline constexpr std::uint32_t kModelFormatVersion = 3;
 inline constexpr std::uint32_t kOldestModelFormatVersion = 1;
 inline constexpr std::uint64_t kMaxHeaderBytes = 100ull << 20;  // as safetensors' reader
 // The largest data section a valid file can have: a network at make_model's limit of 2^28

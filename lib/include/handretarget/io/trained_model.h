@@ -15,6 +15,7 @@
 #include "handretarget/data/encoding.h"
 #include "handretarget/data/hand_layout.h"
 #include "handretarget/data/scaler.h"
+#include "handretarget/core/inference_plan.h"
 #include "handretarget/io/model_file.h"
 #include "handretarget/models/model.h"
 #include "handretarget/synergy/autoencoder.h"
@@ -43,6 +44,10 @@ struct TrainedModel {
   // writes: the current version, protected.
   std::uint32_t format_version = kModelFormatVersion;
   bool header_protected = true;
+  // The file's plan section as read (format version 3 on; io/model_plan.h): the whole
+  // prediction, window -> n_angles degrees. Null for older files and models built in memory;
+  // a save writes the plan lowered from model, whatever this holds.
+  std::shared_ptr<const InferencePlan> stored_plan;
 
   int context() const { return model->io().context; }
   bool outputs_are_components() const { return synergy_mode == "pca-output"; }
