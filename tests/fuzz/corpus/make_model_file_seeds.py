@@ -4,10 +4,12 @@
     python3 tests/fuzz/corpus/make_model_file_seeds.py build/apps/train/handretarget-train
 
 Tiny models trained for one epoch on 300 synthetic rows, each written in three input forms of
-model_file_fuzzer (tests/fuzz/fuzz_inputs.h): NAME.v2.hrm, the file as the writer wrote it
-(format version 2); NAME.v1.hrm, the same container as version 1 (bytes 8..15 = 1, 0: the
-header unprotected, so mutations reach its meaning); NAME.json-data, the JSON header, a NUL,
-the data section (the harness frames it with fresh checksums).
+model_file_fuzzer (tests/fuzz/fuzz_inputs.h): NAME.v3.hrm, the file as the writer wrote it
+(format version 3, with its plan section); NAME.v1.hrm, the same container as version 1 (bytes
+8..15 = 1, 0: the header unprotected, so mutations reach its meaning; a version-1 reader ignores
+the plan); NAME.json-data, the JSON header, a NUL, the data section (the harness frames it as
+the current version with fresh checksums, so mutations reach the plan reader). The NAME.v2.hrm
+seeds were written by the version-2 writer and are kept as they are.
 """
 import json
 import os
@@ -42,14 +44,14 @@ def main():
             subprocess.run([train, "--config", "c.json", "--data", f"s{fingers}.csv", "--out", "m.hrm", "--quiet"],
                            cwd=tmp, check=True, stdout=subprocess.DEVNULL)
             with open(os.path.join(tmp, "m.hrm"), "rb") as f:
-                v2 = f.read()
-            assert v2[:8] == b"HRTMODEL" and struct.unpack_from("<I", v2, 8)[0] == 2
-            header_len = struct.unpack_from("<Q", v2, 16)[0]
-            header, data = v2[24:24 + header_len], v2[24 + header_len:]
-            with open(os.path.join(out, name + ".v2.hrm"), "wb") as f:
-                f.write(v2)
+                v3 = f.read()
+            assert v3[:8] == b"HRTMODEL" and struct.unpack_from("<I", v3, 8)[0] == 3
+            header_len = struct.unpack_from("<Q", v3, 16)[0]
+            header, data = v3[24:24 + header_len], v3[24 + header_len:]
+            with open(os.path.join(out, name + ".v3.hrm"), "wb") as f:
+                f.write(v3)
             with open(os.path.join(out, name + ".v1.hrm"), "wb") as f:
-                f.write(v2[:8] + struct.pack("<II", 1, 0) + v2[16:])
+                f.write(v3[:8] + struct.pack("<II", 1, 0) + v3[16:])
             with open(os.path.join(out, name + ".json-data"), "wb") as f:
                 f.write(header + b"\0" + data)
 
