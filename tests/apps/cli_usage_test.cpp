@@ -88,7 +88,7 @@ TEST_CASE("usage errors name the option and the accepted range, one line, exit 2
       {&predict_bin(), {"serve", "--model", "m.hrm", "--port", "010x"}, "error: --port: '010x' is not an integer"},
       {&predict_bin(), {"csv", "--model", "m.hrm", "--in", "x.csv"}, "error: --out is required"},
       {&predict_bin(), {"info"}, "error: --model is required"},
-      {&predict_bin(), {"nonsense"}, "error: unknown command 'nonsense'; expected serve, csv, info, export or view"},
+      {&predict_bin(), {"nonsense"}, "error: unknown command 'nonsense'; expected serve, csv, info, upgrade, export or view"},
       // Smoothing: the option and every range named.
       {&predict_bin(), {"csv", "--model", "m.hrm", "--in", "x.csv", "--out", "y.csv", "--smooth", "0,0.3"},
        "error: --smooth: MIN_CUTOFF 0, BETA 0.3, D_CUTOFF 1: out of range; expected MIN_CUTOFF in 0.001..1000 Hz, "
