@@ -349,16 +349,20 @@ static partial class RuntimeTest
         BitConverter.GetBytes((ulong)h.Length).CopyTo(file, 16);
         h.CopyTo(file, 24);
         p.Data.CopyTo(file, 24 + h.Length);
-        if (p.Version == 2) PutU32(file, 12, Crc32(file, 16, file.Length - 16));
+        if (p.Version >= 2) PutU32(file, 12, Crc32(file, 16, file.Length - 16));
         return file;
     }
 
-    static byte[] ToVersion2(byte[] v1)
+    static byte[] ToVersion2(byte[] v1) { return ToVersion(v1, 2); }
+
+    // Versions 2 and 3 share the container; 3 adds the plan section, which version 2 readers
+    // (and this runtime) ignore.
+    static byte[] ToVersion(byte[] v1, uint version)
     {
-        var v2 = (byte[])v1.Clone();
-        PutU32(v2, 8, 2);
-        PutU32(v2, 12, Crc32(v2, 16, v2.Length - 16));
-        return v2;
+        var v = (byte[])v1.Clone();
+        PutU32(v, 8, version);
+        PutU32(v, 12, Crc32(v, 16, v.Length - 16));
+        return v;
     }
 
     // Load must fail with a HandRetargetModelException whose message names the file and holds
@@ -432,7 +436,7 @@ static partial class RuntimeTest
     {
         string path = Arg(args, "model");
         byte[] written = File.ReadAllBytes(path);
-        Check(U32(written, 8) == 2, "the fixture is a version 2 file (what the C++ writer writes)");
+        Check(U32(written, 8) == 3, "the fixture is a version 3 file (what the C++ writer writes)");
         // The same model as a version 1 file (no file CRC, reserved field 0), as older writers made.
         byte[] v1 = (byte[])written.Clone();
         PutU32(v1, 8, 1);
@@ -440,7 +444,9 @@ static partial class RuntimeTest
         HandRetargetModel good = HandRetargetModel.Load(v1, path, HandRetargetKernel.Plain);
         Check(good.FormatVersion == 1 && good.Warning != null && good.Warning.Contains("unprotected header"), "version 1 warns of its unprotected header");
         byte[] v2 = ToVersion2(v1);
-        Check(string.Join(",", v2) == string.Join(",", written), "the C++ writer's file CRC is the one this runtime computes");
+        Check(string.Join(",", ToVersion(v1, 3)) == string.Join(",", written), "the C++ writer's file CRC is the one this runtime computes");
+        HandRetargetModel good3 = HandRetargetModel.Load(written, path, HandRetargetKernel.Plain);
+        Check(good3.FormatVersion == 3 && good3.Warning == null, "version 3 (the C++ writer's, with its plan section) loads without a warning");
         HandRetargetModel good2 = HandRetargetModel.Load(v2, path, HandRetargetKernel.Plain);
         Check(good2.FormatVersion == 2 && good2.Warning == null, "version 2 loads without a warning");
         Console.WriteLine("fixture " + path + ": " + v1.Length + " bytes, " + good.Summary);
@@ -502,11 +508,11 @@ static partial class RuntimeTest
         Refused(Join(crcField, false), "a flipped data_crc32 value", "data checksum mismatch");
 
         // Versions and magic.
-        foreach (uint v in new uint[] { 0, 3, 7, 0xFFFFFFFF })
+        foreach (uint v in new uint[] { 0, 4, 7, 0xFFFFFFFF })
         {
             var f = (byte[])v1.Clone();
             PutU32(f, 8, v);
-            Refused(f, "version " + v, "byte 8: format version " + v + ", this reader reads versions 1 and 2");
+            Refused(f, "version " + v, "byte 8: format version " + v + ", this reader reads versions 1 to 3");
         }
         var reserved = (byte[])v1.Clone();
         reserved[14] = 1;

@@ -601,6 +601,9 @@ namespace HandRetarget
                 foreach (var e in expected) wanted[e.Key] = e.Value;
                 foreach (ModelTensor t in file.Tensors)
                 {
+                    // The plan section's (format version 3; any version, as the C++ reader
+                    // ignores them in older files and checks them in version 3).
+                    if (t.Name.StartsWith("plan.", StringComparison.Ordinal)) continue;
                     if (!wanted.ContainsKey(t.Name)) throw Fail("tensor '" + t.Name + "' is not part of the " + m.Kind + " architecture");
                     if (tensors.ContainsKey(t.Name)) throw Fail("tensor '" + t.Name + "' appears twice");
                     tensors.Add(t.Name, t);

@@ -1,5 +1,5 @@
 // The .hrm container (docs/model-format.md), read as hostile input exactly like the C++ reader
-// (lib/src/io/model_file.cpp): magic, version, file checksum (version 2), header length and cap,
+// (lib/src/io/model_file.cpp): magic, version, file checksum (versions 2, 3), header length and cap,
 // strict JSON, data_bytes and data_crc32, every tensor range in bounds, free of integer overflow
 // and not overlapping another, and every value finite. Any failure is a HandRetargetModelException
 // naming the file and what is wrong, so a truncated or corrupt file can never become a model.
@@ -8,8 +8,9 @@
 //
 // Layout, all integers little-endian:
 //   0..7    magic "HRTMODEL"
-//   8..11   uint32 format version: 1 or 2
-//   12..15  version 1: uint32 reserved = 0; version 2: CRC-32 of bytes 16..end
+//   8..11   uint32 format version: 1, 2 or 3 (3 adds the plan section: header "plan" and the
+//           "plan." tensors, which this runtime does not read; HandRetargetModel skips them)
+//   12..15  version 1: uint32 reserved = 0; versions 2, 3: CRC-32 of bytes 16..end
 //   16..23  uint64 header length H (at most 100 MiB)
 //   24..    H bytes of UTF-8 JSON, then the data section (row-major float32 tensors)
 using System;
@@ -35,7 +36,7 @@ namespace HandRetarget
     {
         public const int PrefixBytes = 24;
         public const ulong MaxHeaderBytes = 100UL << 20;  // as the C++ reader (and safetensors')
-        public const uint NewestVersion = 2;
+        public const uint NewestVersion = 3;
         static readonly byte[] Magic = { (byte)'H', (byte)'R', (byte)'T', (byte)'M', (byte)'O', (byte)'D', (byte)'E', (byte)'L' };
 
         // What the header reader keeps in memory: a header may be 100 MiB (the C++ cap), but
@@ -142,7 +143,7 @@ namespace HandRetarget
             {
                 if (stored != 0) throw Fail(name, "bytes 12-15: reserved field is " + stored + ", must be 0 in a version 1 file (corrupt file)");
             }
-            else if (file.Version == 2)
+            else if (file.Version == 2 || file.Version == 3)
             {
                 // Checked first: it covers the header length and the header, so no corrupt byte
                 // after offset 15 gets as far as being interpreted.
@@ -154,7 +155,7 @@ namespace HandRetarget
             }
             else
             {
-                throw Fail(name, "byte 8: format version " + file.Version + ", this reader reads versions 1 and 2");
+                throw Fail(name, "byte 8: format version " + file.Version + ", this reader reads versions 1 to 3");
             }
             ulong headerLen = U64(bytes, 16);
             if (headerLen > MaxHeaderBytes)
