@@ -31,7 +31,7 @@ done
 RUNTIME="$SRC/apps/unity/Runtime"
 # The runtime's files: everything that does not use UnityEngine.
 CORE=("$RUNTIME/StrictJson.cs" "$RUNTIME/HandRetargetModelFile.cs" "$RUNTIME/HandRetargetModel.cs"
-      "$RUNTIME/HandRetargetNetwork.cs" "$RUNTIME/HandRetargetDecoding.cs" "$RUNTIME/HandRetargetStream.cs"
+      "$RUNTIME/HandRetargetNetwork.cs" "$RUNTIME/HandRetargetPlan.cs" "$RUNTIME/HandRetargetDecoding.cs" "$RUNTIME/HandRetargetStream.cs"
       "$RUNTIME/HandRetargetFilters.cs")
 REFS=(-r:System.Numerics.dll -r:System.Numerics.Vectors.dll)
 TOLERANCE=1e-3

@@ -163,17 +163,20 @@ namespace HandRetarget
         // PerJoint values at enc[at ..] -> r, a row-major rotation matrix.
         protected abstract void ToMatrix(float[] enc, int at, double[] r);
 
-        public override void Decode(float[] enc, float[] angles, double[] r)
+        public override void Decode(float[] enc, float[] angles, double[] r) { DecodeAt(enc, 0, angles, 0, r); }
+
+        // EncodedCount values at enc[eo ..] -> 3 angles per joint at angles[ao ..].
+        public void DecodeAt(float[] enc, int eo, float[] angles, int ao, double[] r)
         {
             int k = PerJoint;
             for (int j = 0; j < joints; ++j)
             {
-                ToMatrix(enc, k * j, r);
+                ToMatrix(enc, eo + k * j, r);
                 double x, y, z;
                 MatrixToUnityEuler(r, out x, out y, out z);
-                angles[3 * j] = Canonical((float)x);
-                angles[3 * j + 1] = Canonical((float)y);
-                angles[3 * j + 2] = Canonical((float)z);
+                angles[ao + 3 * j] = Canonical((float)x);
+                angles[ao + 3 * j + 1] = Canonical((float)y);
+                angles[ao + 3 * j + 2] = Canonical((float)z);
             }
         }
 

@@ -10,6 +10,9 @@
 // trained_model.cpp): the container (HandRetargetModelFile.cs), then every header field the
 // prediction uses, strictly (unknown keys in the architecture, layout and encoding records are
 // errors), then that the tensors are exactly the architecture's, each once with its shape.
+// A version-3 file is then predicted by its stored plan (HandRetargetPlan.cs); the architecture
+// readers are only its validator there and build no network. Versions 1 and 2 have no plan:
+// the network (HandRetargetNetwork.cs) and the decoders (HandRetargetDecoding.cs) predict them.
 // Anything wrong is a HandRetargetModelException naming the file and the field.
 //
 // A model is immutable after Load and may be shared by any number of streams on any threads;
@@ -41,7 +44,7 @@ namespace HandRetarget
         public string Kind { get; private set; }          // "fcnn" or "transformer"
         public string EncodingName { get; private set; }  // euler-sincos, euler-raw, rot6d, quat
         public string SynergyMode { get; private set; }   // none, pca-output, pca-loss, ae-latent
-        public int FormatVersion { get; private set; }    // 1 or 2
+        public int FormatVersion { get; private set; }    // 1, 2 or 3
         public long ParameterCount { get; private set; }
         public HandRetargetKernel Kernel { get; private set; }
         // Null, or a sentence about something legal but worth knowing (a version 1 file: its
@@ -59,6 +62,10 @@ namespace HandRetarget
         public long NonFiniteOutputs { get { return System.Threading.Interlocked.Read(ref nonFiniteOutputs); } }
         internal void CountNonFinite() { System.Threading.Interlocked.Increment(ref nonFiniteOutputs); }
 
+        // Version 3: the stored plan, which Predict runs (HandRetargetPlan.cs); Net, Pca, Scaler
+        // and Decoder are then the architecture readers' checks of the file only (Decoder also
+        // gives the tests its conditioning). Versions 1, 2: Net, Pca, Scaler and Decoder predict.
+        internal PlanProgram Plan;
         internal Network Net;
         internal InversePca Pca;  // pca-output only
         internal Scaler Scaler;
@@ -110,6 +117,9 @@ namespace HandRetarget
         }
 
         public HandRetargetStream CreateStream() { return new HandRetargetStream(this); }
+
+        // Floats of one window: 4 per frame, context frames.
+        internal int InputSize { get { return Plan != null ? Plan.InputFloats : Net.InputSize; } }
 
         // As the C++ TrainedModel::summary(): "fcnn, 45 angles (TIMRP), euler-sincos 62 targets, ...".
         public string Summary { get; private set; }
@@ -190,7 +200,10 @@ namespace HandRetarget
                 }
                 CheckTensors();
                 CheckRunningVariances();
-                m.Net = m.Kind == "fcnn" ? BuildFcnn(arch, io) : BuildTransformer(arch, io);
+                if (file.Version >= 3)
+                    m.Plan = PlanProgram.Read(file.Header.Get("plan"), file.Tensors, name, io.FrameInputs * io.Context, m.AngleCount, kernel);
+                else
+                    m.Net = m.Kind == "fcnn" ? BuildFcnn(arch, io) : BuildTransformer(arch, io);
                 var s = new StringBuilder();
                 s.Append(m.Kind).Append(", ").Append(m.AngleCount).Append(" angles (").Append(m.Fingers).Append("), ")
                  .Append(m.EncodingName).Append(' ').Append(encodedCount).Append(" targets, context ").Append(m.Context)
@@ -199,7 +212,7 @@ namespace HandRetarget
                 else if (synergy != "none") s.Append(", trained with synergy ").Append(synergy);
                 m.Summary = s.ToString();
                 var pose = new float[m.AngleCount];
-                m.CreateStream().Compute(new float[m.Net.InputSize], pose);
+                m.CreateStream().Compute(new float[m.InputSize], pose);
                 float probe = 0f;
                 foreach (float a in pose) probe += a * 0f;
                 m.Neutral = probe == 0f ? pose : new float[m.AngleCount];

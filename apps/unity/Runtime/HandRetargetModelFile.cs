@@ -9,7 +9,7 @@
 // Layout, all integers little-endian:
 //   0..7    magic "HRTMODEL"
 //   8..11   uint32 format version: 1, 2 or 3 (3 adds the plan section: header "plan" and the
-//           "plan." tensors, which this runtime does not read; HandRetargetModel skips them)
+//           "plan." tensors, which HandRetargetModel runs: HandRetargetPlan.cs)
 //   12..15  version 1: uint32 reserved = 0; versions 2, 3: CRC-32 of bytes 16..end
 //   16..23  uint64 header length H (at most 100 MiB)
 //   24..    H bytes of UTF-8 JSON, then the data section (row-major float32 tensors)
@@ -60,7 +60,7 @@ namespace HandRetarget
 
             static readonly Dictionary<string, string[]> Read = new Dictionary<string, string[]>(StringComparer.Ordinal)
             {
-                { "", new[] { "format", "layout", "encoding", "scaler", "architecture", "synergy", "preprocessing", "tensors", "data_bytes", "data_crc32" } },
+                { "", new[] { "format", "layout", "encoding", "scaler", "architecture", "synergy", "preprocessing", "tensors", "data_bytes", "data_crc32", "plan" } },
                 { "scaler", new[] { "type", "mean", "scale" } },
                 { "synergy", new[] { "mode", "pca", "autoencoder" } },
                 { "synergy.pca", new[] { "type", "n_components", "n_features", "mean", "components", "explained_variance", "full_variance_ratio" } },

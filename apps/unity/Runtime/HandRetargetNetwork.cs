@@ -1,5 +1,7 @@
 // The forward pass of the trained networks for one window of glove frames, in eval mode, as the
-// C++ inference plans compute it (each layer's lower_plan in lib/src/nn/ and lib/src/models/):
+// C++ inference plans compute it (each layer's lower_plan in lib/src/nn/ and lib/src/models/),
+// for model files of format versions 1 and 2 (a version-3 file runs its stored plan,
+// HandRetargetPlan.cs, which uses this file's Dense and LayerNormRows kernels):
 // - FCNN: Linear + LeakyReLU per hidden layer; eval BatchNorm (after the activation) folded into
 //   the next Linear as W diag(s), b + W t with s = gamma / sqrt(var + 1e-5), t = beta - mean s;
 //   Dropout is the identity.
@@ -66,10 +68,9 @@ namespace HandRetarget
 
         public static float Gelu(float x) { return 0.5f * x * (1.0f + Erf(x * InvSqrt2)); }
 
-        // LayerNorm in place over rows rows of width n starting at x[at].
-        public static void LayerNormRows(float[] x, int at, int rows, int n, float[] gamma, float[] beta)
+        // LayerNorm in place over rows rows of width n starting at x[at] (the biased variance).
+        public static void LayerNormRows(float[] x, int at, int rows, int n, float[] gamma, float[] beta, float eps = 1e-5f)
         {
-            const float eps = 1e-5f;
             for (int r = 0; r < rows; ++r)
             {
                 int o = at + r * n;

@@ -25,7 +25,8 @@ namespace HandRetarget
     public sealed class HandRetargetStream
     {
         readonly HandRetargetModel model;
-        readonly Workspace ws;
+        readonly Workspace ws;        // versions 1, 2: the network's scratch
+        readonly PlanWorkspace planWs; // version 3: the plan's buffers
         readonly float[] window;      // [4 * context], oldest frame first
         readonly float[] outputs;     // model outputs, then scaled in place
         readonly float[] components;  // pca-output: the k components the network predicts
@@ -59,15 +60,23 @@ namespace HandRetarget
         public HandRetargetModel Model { get { return model; } }
 
         // For tests: the last Predict's encoded values after the scaler (what was decoded).
-        internal float[] Encoded { get { return outputs; } }
+        internal float[] Encoded { get { return model.Plan != null ? model.Plan.LastInput(planWs, outputs) : outputs; } }
 
         internal HandRetargetStream(HandRetargetModel model)
         {
             this.model = model;
-            ws = model.Net.CreateWorkspace();
-            window = new float[model.Net.InputSize];
-            outputs = new float[Math.Max(model.Net.OutputSize, model.Scaler.Count)];
-            if (model.Pca != null) components = new float[model.Pca.Components];
+            window = new float[model.InputSize];
+            if (model.Plan != null)
+            {
+                planWs = model.Plan.CreateWorkspace();
+                outputs = new float[model.Scaler.Count];
+            }
+            else
+            {
+                ws = model.Net.CreateWorkspace();
+                outputs = new float[Math.Max(model.Net.OutputSize, model.Scaler.Count)];
+                if (model.Pca != null) components = new float[model.Pca.Components];
+            }
             lastGood = new float[model.AngleCount];
             if (model.Neutral != null) Array.Copy(model.Neutral, lastGood, lastGood.Length);
         }
@@ -143,6 +152,11 @@ namespace HandRetarget
         // The unguarded reply for one window (oldest frame first).
         internal void Compute(float[] win, float[] angles)
         {
+            if (planWs != null)
+            {
+                model.Plan.Run(win, angles, planWs);
+                return;
+            }
             if (components != null)
             {
                 model.Net.Run(win, components, ws);
