@@ -202,6 +202,18 @@ static partial class RuntimeTest
         public string File, Label, Expect;
     }
 
+    // A version 3 file with its header edited by a regular expression (which must match) and
+    // kept as version 3, checksums rewritten: the edit reaches the plan section's checks.
+    static byte[] EditPlan(byte[] file, string pattern, string replacement)
+    {
+        Parts p = Split(file);
+        if (p.Version != 3) throw new ArgumentException("EditPlan needs a version 3 file, got version " + p.Version);
+        string before = p.Header;
+        p.Header = new Regex(pattern, RegexOptions.Singleline).Replace(p.Header, replacement, 1);
+        if (p.Header == before) throw new ArgumentException("the pattern " + pattern + " changed nothing");
+        return Join(p);
+    }
+
     static void Craft(string[] args)
     {
         string dir = Arg(args, "dir");
@@ -227,6 +239,17 @@ static partial class RuntimeTest
         add("the transformer fixture", tr, Load);
         add("the pca-output fixture", pca, Load);
         add("the ae-latent fixture", ae, Load);
+
+        // The plan section of version 3 (read_plan, lib/src/core/plan_program.cpp): C# runs it, so
+        // it refuses what C++ refuses, naming the same field.
+        add("plan.version 2", EditPlan(fcnn, "(\"plan\": \\{.*?\"version\": )1", "${1}2"), "header.plan.version");
+        add("plan missing", EditPlan(fcnn, "\"plan\": \\{", "\"was_plan\": {"), "header.plan: missing");
+        add("plan step 0 reads buffer 999", EditPlan(fcnn, "(\"x\": \\[\\s*)0,", "${1}999,"), "header.plan.steps[0].x: buffer 999 does not exist");
+        add("plan step 0 of an unknown kind", EditPlan(fcnn, "\"kind\": \"dense\"", "\"kind\": \"conv\""), "header.plan.steps[0].kind");
+        add("plan output_buffer 0", EditPlan(fcnn, "(\"output_buffer\": )[0-9]+", "${1}0"), "header.plan.output_buffer");
+        add("plan buffer 1 one float", EditPlan(fcnn, "(\"buffers\": \\[\\s*[0-9]+,\\s*)[0-9]+", "${1}1"), "header.plan.steps[0].y");
+        add("plan step 0 writes the input", EditPlan(fcnn, "(\"y\": \\[\\s*)[0-9]+,", "${1}0,"), "header.plan.steps[0].y");
+        add("plan step 0's slope a string", EditPlan(fcnn, "(\"slope\": )[-0-9.e]+", "${1}\"0.01\""), "header.plan.steps[0].slope");
 
         // check_float_range: every number of layout, encoding, scaler, synergy, preprocessing and
         // architecture, kept or not by the C# reader; training and unknown top-level keys are not walked.
