@@ -78,12 +78,14 @@ elseif(NOT HANDRETARGET_TEST_SET STREQUAL "all")
 endif()
 
 # ctest splits a discovered test's name at ';': a TEST_CASE named "a; b" would become a test
-# "a" that runs no case and passes. Refuse such a name here, naming the file.
+# "a" that runs no case and passes. A '[' or ']' is a CMake list bracket: one left open (a name
+# with "[0, 1)") joins every later test into one name that matches no case. Refuse such names
+# here, naming the file.
 get_target_property(_hr_test_sources handretarget_tests SOURCES)
 foreach(src ${_hr_test_sources})
   get_filename_component(abs ${src} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
-  file(STRINGS ${abs} _hr_bad REGEX "TEST_CASE\\(\"[^\"]*;")
+  file(STRINGS ${abs} _hr_bad REGEX "TEST_CASE\\(\"[^\"]*[][;]")
   if(_hr_bad)
-    message(FATAL_ERROR "${abs}: a TEST_CASE name contains ';', which ctest cuts the name at: ${_hr_bad}")
+    message(FATAL_ERROR "${abs}: a TEST_CASE name contains ';', '[' or ']', which break ctest's test names: ${_hr_bad}")
   endif()
 endforeach()

@@ -53,7 +53,7 @@ TEST_CASE("augment: gain and offset are one affine map per input and batch, the 
   CHECK(z != y);
 }
 
-TEST_CASE("augment: the noise has the asked standard deviation and the result stays in [0, 1]",
+TEST_CASE("augment: the noise has the asked standard deviation and the result stays within 0..1",
           "[train][augment]") {
   InputAugmenter a({.noise = 0.01, .gain = 0.0, .offset = 0.0}, 4, 3);
   const Matrix x = Matrix::Constant(5000, 4, 0.5f);

@@ -42,7 +42,7 @@ TrainedModel copy_of(const TrainedModel& m) { return parse_trained_model(seriali
 
 }  // namespace
 
-TEST_CASE("spread glove inputs: [0, 1), one still frame repeated over the context, seeded", "[train][finetune]") {
+TEST_CASE("spread glove inputs: within 0..1, one still frame repeated over the context, seeded", "[train][finetune]") {
   const Eigen::MatrixXd x = spread_glove_inputs(500, 4, 3, 9);
   REQUIRE(x.rows() == 500);
   REQUIRE(x.cols() == 12);
