@@ -262,7 +262,7 @@ TEST_CASE("replay: plays a log at its timestamps to a server, --check agrees wit
   INFO(out);
   CHECK(status == 0);
   CHECK_THAT(out, Catch::Contains("replayed 40 rows"));
-  CHECK_THAT(out, Catch::Matches("(.|\n)*latency_us p50 [0-9.]+ p99 [0-9.]+ max [0-9.]+(.|\n)*"));
+  CHECK_THAT(out, Catch::Matches("[\\s\\S]*latency_us p50 [0-9.]+ p99 [0-9.]+ max [0-9.]+[\\s\\S]*"));
   CHECK_THAT(out, Catch::Contains("check: every reply equals csv"));
   CHECK(took > 1.95 / 4 * 0.9);
   // The replies file is csv's output for the same options.
