@@ -89,3 +89,10 @@ foreach(src ${_hr_test_sources})
     message(FATAL_ERROR "${abs}: a TEST_CASE name contains ';', '[' or ']', which break ctest's test names: ${_hr_bad}")
   endif()
 endforeach()
+# Every case reached ctest (the cross build's program would need the emulator to list its cases;
+# the Linux builds check the same sources).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME tests.discovery_complete
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:handretarget_tests> -DDIR=${CMAKE_CURRENT_BINARY_DIR}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_discovery.cmake)
+endif()
