@@ -98,29 +98,6 @@ class PlanValue {
 
  private:
   friend class PlanBuilder;
-struct PlanProgram;
-
-// A named float block of a serialised step (a tensor of the model file).
-struct PlanBlob {
-  std::string field;  // e.g. "weight"
-  Matrix value;
-};
-
-// A step kind defined above core: maps input_floats() contiguous floats to output_floats()
-// floats. run() must not allocate, lock or keep state (plans are shared between threads).
-class PlanKernel {
- public:
-  virtual ~PlanKernel() = default;
-  // The step's "kind" in the serialised plan; core's own kinds are reserved.
-  virtual std::string kind() const = 0;
-  virtual Index input_floats() const = 0;
-  virtual Index output_floats() const = 0;
-  virtual void run(const float* x, float* y) const = 0;
-  // The step's own fields in the serialised plan (a JSON object merged into the step's; keys
-  // "kind", "x", "y" are taken) and its float blobs.
-  virtual nlohmann::json fields() const = 0;
-  virtual std::vector<PlanBlob> blobs() const { return {}; }
-};
   int buffer_ = -1;
   Index offset_ = 0, rows_ = 0, cols_ = 0, stride_ = 0;
   int version_ = 0;  // the buffer's version when this value was made (in-place steps bump it)
